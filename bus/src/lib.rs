@@ -1,0 +1,123 @@
+//! Buses chosen by URL.
+//!
+//! One small trait, [`Bus`]: publish bytes on a channel, subscribe to a channel or a pattern
+//! (a regular expression matched against the whole channel name, as LCM does). Typed helpers
+//! ([`BusExt`]) encode and decode [`lcmtypes::Message`]s on top, counting decode errors per
+//! channel ([`ChannelStats`]) and reporting them rate-limited. [`actor`] delivers into actix
+//! actors with `Recipient::do_send`, so no actor runtime ever blocks on bus I/O.
+//!
+//! Backends, picked by [`open`] from a URL:
+//! - `inproc` / `inproc://NAME` — in-process, no system package, the default;
+//! - `udpm://GROUP:PORT?ttl=0`, `memq://`, `file:///PATH?mode=r` — LCM through FFI to liblcm
+//!   (cargo feature `lcm`);
+//! - `zenoh…` — reserved for the Zenoh backend.
+
+pub mod actor;
+mod error;
+mod inproc;
+#[cfg(feature = "lcm")]
+mod lcm;
+mod pattern;
+mod typed;
+mod url;
+
+use std::sync::Arc;
+
+pub use error::BusError;
+pub use inproc::InprocBus;
+#[cfg(feature = "lcm")]
+pub use lcm::LcmBus;
+pub use pattern::ChannelPattern;
+pub use typed::{BusExt, ChannelStats, DecodeReport, TypedReceived};
+pub use url::{BusUrl, Scheme};
+
+/// One message as it arrives from a bus.
+#[derive(Debug, Clone)]
+pub struct Received {
+    /// The channel it was published on.
+    pub channel: Arc<str>,
+    /// The payload: an LCM-encoded message (fingerprint first), or any bytes.
+    pub data: Arc<[u8]>,
+}
+
+/// A subscriber's callback. It runs on the bus's delivery thread: keep it short, hand work on
+/// (an actix `do_send`, a channel send) rather than doing it there.
+pub type Handler = Box<dyn FnMut(&Received) + Send + 'static>;
+
+/// A bus: publish bytes, subscribe to channels. Shared between threads as `Arc<dyn Bus>`.
+pub trait Bus: Send + Sync {
+    /// Publishes `data` on `channel`.
+    fn publish(&self, channel: &str, data: &[u8]) -> Result<(), BusError>;
+
+    /// Calls `handler` for every message whose channel matches `pattern` (a regular expression
+    /// matched against the whole channel name). Delivery stops when the returned
+    /// [`Subscription`] is dropped.
+    fn subscribe(&self, pattern: &str, handler: Handler) -> Result<Subscription, BusError>;
+
+    /// The URL this bus was opened from.
+    fn url(&self) -> &str;
+}
+
+/// Keeps a subscription alive; dropping it unsubscribes.
+#[must_use = "dropping a Subscription unsubscribes"]
+pub struct Subscription {
+    cancel: Option<Box<dyn FnOnce() + Send>>,
+}
+
+impl Subscription {
+    /// A subscription that runs `cancel` when dropped.
+    pub fn new(cancel: impl FnOnce() + Send + 'static) -> Self {
+        Self {
+            cancel: Some(Box::new(cancel)),
+        }
+    }
+
+    /// Keeps the subscription for the life of the bus.
+    pub fn forget(mut self) {
+        self.cancel = None;
+    }
+}
+
+impl Drop for Subscription {
+    fn drop(&mut self) {
+        if let Some(cancel) = self.cancel.take() {
+            cancel();
+        }
+    }
+}
+
+impl std::fmt::Debug for Subscription {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Subscription")
+            .field("active", &self.cancel.is_some())
+            .finish()
+    }
+}
+
+/// Opens the bus a URL names. See the crate documentation for the schemes.
+pub fn open(url: &str) -> Result<Arc<dyn Bus>, BusError> {
+    let parsed = BusUrl::parse(url)?;
+    match parsed.scheme {
+        Scheme::Inproc => Ok(InprocBus::named(&parsed.rest)),
+        Scheme::Udpm | Scheme::Memq | Scheme::File => open_lcm(&parsed),
+        Scheme::Zenoh => Err(BusError::Unsupported {
+            url: url.to_owned(),
+            reason: "the Zenoh backend is not part of this build yet (it is planned: \
+                     zenoh URLs are reserved for it)"
+                .to_owned(),
+        }),
+    }
+}
+
+#[cfg(feature = "lcm")]
+fn open_lcm(url: &BusUrl) -> Result<Arc<dyn Bus>, BusError> {
+    Ok(Arc::new(LcmBus::open(&url.original)?))
+}
+
+#[cfg(not(feature = "lcm"))]
+fn open_lcm(url: &BusUrl) -> Result<Arc<dyn Bus>, BusError> {
+    Err(BusError::NotBuilt {
+        url: url.original.clone(),
+        feature: "lcm",
+    })
+}

@@ -1,0 +1,59 @@
+use regex::Regex;
+
+use crate::BusError;
+
+/// A subscription pattern: a regular expression that must match the whole channel name,
+/// as in `lcm_subscribe` (`"CAMERA_RGB"`, `"CAMERA_.*"`, `".*"`).
+#[derive(Debug, Clone)]
+pub struct ChannelPattern {
+    source: String,
+    regex: Regex,
+}
+
+impl ChannelPattern {
+    /// Compiles `pattern`, anchored at both ends.
+    pub fn new(pattern: &str) -> Result<Self, BusError> {
+        let regex = Regex::new(&format!("^(?:{pattern})$")).map_err(|e| BusError::BadPattern {
+            pattern: pattern.to_owned(),
+            reason: e.to_string(),
+        })?;
+        Ok(Self {
+            source: pattern.to_owned(),
+            regex,
+        })
+    }
+
+    /// Whether `channel` matches the whole pattern.
+    pub fn matches(&self, channel: &str) -> bool {
+        self.regex.is_match(channel)
+    }
+
+    /// The pattern as written.
+    pub fn as_str(&self) -> &str {
+        &self.source
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn whole_name_match() {
+        let p = ChannelPattern::new("CAMERA_.*").unwrap();
+        assert!(p.matches("CAMERA_RGB"));
+        assert!(!p.matches("X_CAMERA_RGB"));
+        let exact = ChannelPattern::new("BELIEF").unwrap();
+        assert!(exact.matches("BELIEF") && !exact.matches("BELIEFS"));
+        let alt = ChannelPattern::new("A|B").unwrap();
+        assert!(alt.matches("A") && alt.matches("B") && !alt.matches("AB"));
+    }
+
+    #[test]
+    fn bad_regex_is_an_error() {
+        assert!(matches!(
+            ChannelPattern::new("("),
+            Err(BusError::BadPattern { .. })
+        ));
+    }
+}

@@ -1,0 +1,49 @@
+//! `selfother`: robot self/other distinction (Lanillos, Pagès & Cheng, ECAI 2020).
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "selfother", version, about, long_about = None)]
+struct Cli {
+    /// Log filter, as RUST_LOG (e.g. `info`, `bus=debug`).
+    #[arg(long, global = true, default_value = "info", env = "SELFOTHER_LOG")]
+    log: String,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Record a bus to an LCM event log (the format lcm-logger writes).
+    Record(cli::record::Args),
+    /// Replay an LCM event log onto a bus.
+    Replay(cli::replay::Args),
+    /// Summarise an LCM event log: channels, counts, rates, duration, types.
+    LogInfo(cli::log_info::Args),
+    /// Benchmarks that print a table.
+    #[command(subcommand)]
+    Bench(cli::bench::Bench),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::new(&cli.log))
+        .with_writer(std::io::stderr)
+        .init();
+    let result = match cli.command {
+        Command::Record(a) => cli::record::run(a),
+        Command::Replay(a) => cli::replay::run(a),
+        Command::LogInfo(a) => cli::log_info::run(a),
+        Command::Bench(b) => cli::bench::run(b),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
