@@ -62,8 +62,14 @@ mod tests {
         let sub = sys.block_on(async {
             let addr = Probe(tx).start();
             let sub = subscribe::<Contingency>(&*bus, "C", stats, addr.recipient()).unwrap();
-            bus.publish_msg("C", &Contingency { p_contingent: 0.5, ..Default::default() })
-                .unwrap();
+            bus.publish_msg(
+                "C",
+                &Contingency {
+                    p_contingent: 0.5,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
             sub
         });
         sys.block_on(async {

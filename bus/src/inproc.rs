@@ -148,7 +148,8 @@ mod tests {
         let (_a, ra) = collect(&*bus, "A");
         let (_all, rall) = collect(&*bus, ".*");
         for i in 0..100u8 {
-            bus.publish(if i % 2 == 0 { "A" } else { "B" }, &[i]).unwrap();
+            bus.publish(if i % 2 == 0 { "A" } else { "B" }, &[i])
+                .unwrap();
         }
         let t = Duration::from_secs(5);
         for i in (0..100u8).step_by(2) {

@@ -46,7 +46,11 @@ impl ChannelStats {
         Arc::default()
     }
 
-    fn with<R>(&self, channel: &str, f: impl FnOnce(&mut (ChannelCounters, Option<DecodeError>)) -> R) -> R {
+    fn with<R>(
+        &self,
+        channel: &str,
+        f: impl FnOnce(&mut (ChannelCounters, Option<DecodeError>)) -> R,
+    ) -> R {
         let mut map = self.inner.lock().unwrap_or_else(|p| p.into_inner());
         if !map.contains_key(channel) {
             map.insert(channel.to_owned(), Default::default());
@@ -74,7 +78,11 @@ impl ChannelStats {
             c.decode_errors
         });
         if n.is_power_of_two() {
-            tracing::warn!(channel, count = n, "dropped a message that does not decode: {error}");
+            tracing::warn!(
+                channel,
+                count = n,
+                "dropped a message that does not decode: {error}"
+            );
         }
     }
 
@@ -162,12 +170,16 @@ mod tests {
             })
             .unwrap();
         let good = Contingency {
-            header: Header { utime: 7, ..Default::default() },
+            header: Header {
+                utime: 7,
+                ..Default::default()
+            },
             p_contingent: 0.75,
             ..Default::default()
         };
         let bytes = good.encode().unwrap();
-        bus.publish("CONTINGENCY", &bytes[..bytes.len() - 1]).unwrap(); // truncated
+        bus.publish("CONTINGENCY", &bytes[..bytes.len() - 1])
+            .unwrap(); // truncated
         bus.publish("CONTINGENCY", b"not an lcm message").unwrap(); // wrong fingerprint
         bus.publish_msg("CONTINGENCY", &good).unwrap();
         assert_eq!(rx.recv_timeout(Duration::from_secs(5)).unwrap(), good);

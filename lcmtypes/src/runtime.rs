@@ -144,6 +144,9 @@ pub struct Reader<'a> {
 }
 
 impl<'a> Reader<'a> {
+    /// See [`Reader::array_len`].
+    pub const MAX_EMPTY_ELEMENTS: usize = 65_536;
+
     pub fn new(buf: &'a [u8]) -> Self {
         Self { buf, pos: 0 }
     }
@@ -177,13 +180,20 @@ impl<'a> Reader<'a> {
     }
 
     /// Checks a size member before an array of `length` elements of at least `min_elem`
-    /// bytes each is allocated: it must be non-negative and fit in what is left.
+    /// bytes each is allocated: it must be non-negative and fit in what is left. Elements
+    /// that can encode to nothing (arrays of empty arrays) are allowed up to
+    /// [`Reader::MAX_EMPTY_ELEMENTS`] more than the bytes left, so memory stays bounded.
     pub fn array_len(&self, length: i64, min_elem: usize) -> Result<usize, DecodeErrorKind> {
         if length < 0 {
             return Err(DecodeErrorKind::NegativeLength(length));
         }
         let needed = length as u128 * min_elem as u128;
-        if needed > self.remaining() as u128 {
+        let too_many = if min_elem == 0 {
+            length as u128 > self.remaining() as u128 + Self::MAX_EMPTY_ELEMENTS as u128
+        } else {
+            needed > self.remaining() as u128
+        };
+        if too_many {
             return Err(DecodeErrorKind::OversizedLength {
                 length,
                 needed,
@@ -334,9 +344,7 @@ pub mod string {
 }
 
 /// Builds a fixed-size array element by element, stopping at the first error.
-pub fn try_array<T, E, const N: usize>(
-    mut f: impl FnMut() -> Result<T, E>,
-) -> Result<[T; N], E> {
+pub fn try_array<T, E, const N: usize>(mut f: impl FnMut() -> Result<T, E>) -> Result<[T; N], E> {
     let mut items = Vec::with_capacity(N);
     for _ in 0..N {
         items.push(f()?);

@@ -31,7 +31,7 @@ impl SampleGen {
     }
 
     /// A length for a variable array, 0 ..= max_len.
-    pub fn len(&mut self) -> usize {
+    pub fn length(&mut self) -> usize {
         (self.next_u64() % (self.max_len as u64 + 1)) as usize
     }
 
@@ -66,7 +66,14 @@ impl Sample for bool {
 impl Sample for f64 {
     fn sample(g: &mut SampleGen) -> Self {
         match g.next_u64() % 8 {
-            0 => g.pick(&[0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 5e-324]),
+            0 => g.pick(&[
+                0.0,
+                -0.0,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NAN,
+                5e-324,
+            ]),
             1 => f64::from_bits(g.next_u64() & !(0x7ff << 52) | (0x3ff << 52)),
             _ => (g.next_u64() as i64 as f64) / (1u64 << (g.next_u64() % 64)) as f64,
         }
@@ -85,7 +92,7 @@ impl Sample for f32 {
 impl Sample for String {
     fn sample(g: &mut SampleGen) -> Self {
         const PIECES: &[&str] = &["a", "Z", "0", " ", "_", "é", "ß", "→", "日本", "🤖", "\t"];
-        let n = g.len();
+        let n = g.length();
         (0..n).map(|_| g.pick(PIECES)).collect()
     }
 }

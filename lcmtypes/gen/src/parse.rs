@@ -67,7 +67,8 @@ impl<'a> Lexer<'a> {
                     self.pos += 1;
                 }
                 c if c.is_ascii_alphabetic() || c == b'_' => {
-                    let s = self.take_while(|c| c.is_ascii_alphanumeric() || c == b'_' || c == b'.');
+                    let s =
+                        self.take_while(|c| c.is_ascii_alphanumeric() || c == b'_' || c == b'.');
                     out.push((Tok::Word(s), self.line));
                 }
                 c if c.is_ascii_digit() || c == b'-' || c == b'+' || c == b'.' => {
@@ -77,10 +78,9 @@ impl<'a> Lexer<'a> {
                     out.push((Tok::Number(s), self.line));
                 }
                 _ => {
-                    return Err(self.error(
-                        self.line,
-                        format!("unexpected character '{}'", c as char),
-                    ))
+                    return Err(
+                        self.error(self.line, format!("unexpected character '{}'", c as char))
+                    )
                 }
             }
         }
@@ -191,9 +191,10 @@ impl Parser<'_> {
                     return Err(self.error("enums are deprecated in LCM and not supported"))
                 }
                 t => {
-                    return Err(
-                        self.error(format!("expected 'package' or 'struct', found {}", show(&t)))
-                    )
+                    return Err(self.error(format!(
+                        "expected 'package' or 'struct', found {}",
+                        show(&t)
+                    )))
                 }
             }
         }
@@ -232,11 +233,13 @@ impl Parser<'_> {
             self.pos -= 1;
             return Err(self.error(format!("'{w}' is not a valid type name")));
         }
-        Ok(TypeRef::Struct(if w.contains('.') || self.package.is_empty() {
-            w
-        } else {
-            format!("{}.{w}", self.package)
-        }))
+        Ok(TypeRef::Struct(
+            if w.contains('.') || self.package.is_empty() {
+                w
+            } else {
+                format!("{}.{w}", self.package)
+            },
+        ))
     }
 
     fn members(&mut self, s: &mut Struct) -> Result<(), SchemaError> {
@@ -254,7 +257,11 @@ impl Parser<'_> {
                         Dim::Const { size, text }
                     }
                     Tok::Word(w) => Dim::Var(w),
-                    t => return Err(self.error(format!("expected an array size, found {}", show(&t)))),
+                    t => {
+                        return Err(
+                            self.error(format!("expected an array size, found {}", show(&t)))
+                        )
+                    }
                 };
                 self.punct(']')?;
                 dims.push(dim);
@@ -265,17 +272,36 @@ impl Parser<'_> {
                 dims,
                 line,
             });
-            if self.eat(';') {
+            if self.end_of_list()? {
                 return Ok(());
             }
-            self.punct(',')?;
+        }
+    }
+
+    /// After a declarator: `;` ends the declaration (true), `,` starts another (false).
+    fn end_of_list(&mut self) -> Result<bool, SchemaError> {
+        match self.next("';' or ','")? {
+            Tok::Punct(';') => Ok(true),
+            Tok::Punct(',') => Ok(false),
+            t => {
+                self.pos -= 1;
+                Err(self.error(format!("expected ';' or ',', found {}", show(&t))))
+            }
         }
     }
 
     fn constants(&mut self, s: &mut Struct) -> Result<(), SchemaError> {
         let ty = match self.type_ref()? {
-            TypeRef::Primitive(p) if p.is_integer() || matches!(p, Primitive::Float | Primitive::Double) => p,
-            t => return Err(self.error(format!("constants must be integers or floating point, not {t:?}"))),
+            TypeRef::Primitive(p)
+                if p.is_integer() || matches!(p, Primitive::Float | Primitive::Double) =>
+            {
+                p
+            }
+            t => {
+                return Err(self.error(format!(
+                    "constants must be integers or floating point, not {t:?}"
+                )))
+            }
         };
         loop {
             let line = self.line();
@@ -294,10 +320,9 @@ impl Parser<'_> {
                 text,
                 line,
             });
-            if self.eat(';') {
+            if self.end_of_list()? {
                 return Ok(());
             }
-            self.punct(',')?;
         }
     }
 }
@@ -308,7 +333,10 @@ fn parse_const(ty: Primitive, text: &str) -> Option<ConstValue> {
             Some(d) => (true, d),
             None => (false, text.strip_prefix('+').unwrap_or(text)),
         };
-        let magnitude = match digits.strip_prefix("0x").or_else(|| digits.strip_prefix("0X")) {
+        let magnitude = match digits
+            .strip_prefix("0x")
+            .or_else(|| digits.strip_prefix("0X"))
+        {
             Some(hex) => i128::from_str_radix(hex, 16).ok()?,
             None => digits.parse::<i128>().ok()?,
         };

@@ -61,7 +61,13 @@ impl Schema {
                 let _ = writeln!(out, "pub mod {} {{", rust_ident(m));
             }
             for s in structs {
-                Emitter { schema: self, opts, s, out: &mut out }.emit();
+                Emitter {
+                    schema: self,
+                    opts,
+                    s,
+                    out: &mut out,
+                }
+                .emit();
             }
             out.push_str(&"}\n".repeat(mods.len()));
         }
@@ -72,7 +78,11 @@ impl Schema {
              pub const TYPES: &[{rt}::TypeInfo] = &["
         );
         for s in &emitted {
-            let _ = writeln!(out, "    {rt}::TypeInfo::of::<{}>(),", self.rust_path(opts, s));
+            let _ = writeln!(
+                out,
+                "    {rt}::TypeInfo::of::<{}>(),",
+                self.rust_path(opts, s)
+            );
         }
         out.push_str("];\n");
         out
@@ -157,10 +167,12 @@ impl Emitter<'_> {
     }
 
     fn field_type(&self, ty: &TypeRef, dims: &[Dim]) -> String {
-        dims.iter().rev().fold(self.elem_type(ty), |inner, d| match d {
-            Dim::Const { size, .. } => format!("[{inner}; {size}]"),
-            Dim::Var(_) => format!("Vec<{inner}>"),
-        })
+        dims.iter()
+            .rev()
+            .fold(self.elem_type(ty), |inner, d| match d {
+                Dim::Const { size, .. } => format!("[{inner}; {size}]"),
+                Dim::Var(_) => format!("Vec<{inner}>"),
+            })
     }
 
     /// Whether the innermost elements are a fixed-size primitive (slice codecs apply).
@@ -173,7 +185,10 @@ impl Emitter<'_> {
         let rt = self.opts.runtime.clone();
         let name = rust_type_name(&s.name);
         let full = s.full_name();
-        let file = s.file.file_name().map_or_else(String::new, |f| f.to_string_lossy().into_owned());
+        let file = s
+            .file
+            .file_name()
+            .map_or_else(String::new, |f| f.to_string_lossy().into_owned());
         let fingerprint = self.schema.fingerprint(&full);
         let min = self.schema.min_body_size(s, &mut Vec::new());
 
@@ -182,24 +197,32 @@ impl Emitter<'_> {
         for m in &s.members {
             let id = rust_ident(&m.name);
             let _ = writeln!(fields, "    pub {id}: {},", self.field_type(&m.ty, &m.dims));
-            let default = m.dims.iter().rev().fold("::core::default::Default::default()".to_owned(), |inner, d| match d {
-                Dim::Const { .. } => format!("::core::array::from_fn(|_| {inner})"),
-                Dim::Var(_) => "::std::vec::Vec::new()".to_owned(),
-            });
+            let default = m.dims.iter().rev().fold(
+                "::core::default::Default::default()".to_owned(),
+                |inner, d| match d {
+                    Dim::Const { .. } => format!("::core::array::from_fn(|_| {inner})"),
+                    Dim::Var(_) => "::std::vec::Vec::new()".to_owned(),
+                },
+            );
             let _ = writeln!(defaults, "            {id}: {default},");
         }
         let _ = write!(
             self.out,
             "/// LCM type `{full}` ({file}:{line}), fingerprint `{fingerprint:#018x}`.\n\
              #[derive(Debug, Clone, PartialEq)]\n\
+             #[allow(clippy::all)]\n\
              #[allow(non_snake_case)]\n\
              pub struct {name} {{\n{fields}}}\n\n\
+             #[allow(clippy::all)]\n\
              impl ::core::default::Default for {name} {{\n    fn default() -> Self {{\n        Self {{\n{defaults}        }}\n    }}\n}}\n\n",
             line = s.line
         );
 
         if !s.constants.is_empty() {
-            let _ = writeln!(self.out, "#[allow(non_upper_case_globals)]\nimpl {name} {{");
+            let _ = writeln!(
+                self.out,
+                "#[allow(non_upper_case_globals, clippy::all)]\nimpl {name} {{"
+            );
             for c in &s.constants {
                 let value = match c.value {
                     ConstValue::Int(v) => v.to_string(),
@@ -244,13 +267,21 @@ impl Emitter<'_> {
                 self.field_type(&m.ty, &m.dims),
                 self.decode(&m.name, &m.ty, &m.dims, 0)
             );
-            let _ = write!(size, "\n            + {}", self.size(&format!("&self.{id}"), &m.ty, &m.dims, 0));
+            let _ = write!(
+                size,
+                "\n            + {}",
+                self.size(&format!("&self.{id}"), &m.ty, &m.dims, 0)
+            );
             let value = if sizes.contains(&m.name.as_str()) {
-                format!("g.len() as {}", self.elem_type(&m.ty))
+                format!("g.length() as {}", self.elem_type(&m.ty))
             } else {
                 self.sample(&m.ty, &m.dims)
             };
-            let _ = writeln!(sample, "        let {local}: {} = {value};", self.field_type(&m.ty, &m.dims));
+            let _ = writeln!(
+                sample,
+                "        let {local}: {} = {value};",
+                self.field_type(&m.ty, &m.dims)
+            );
             let _ = writeln!(
                 dump,
                 "        {rt}::Dump::dump(&self.{id}, &{rt}::testing::join(path, \"{}\"), out);",
@@ -262,7 +293,8 @@ impl Emitter<'_> {
         let unused_g = if s.members.is_empty() { "_" } else { "" };
         let _ = write!(
             self.out,
-            "impl {rt}::Message for {name} {{
+            "#[allow(clippy::all)]
+impl {rt}::Message for {name} {{
     const TYPE_NAME: &'static str = \"{full}\";
     const FINGERPRINT: u64 = {fingerprint:#018x};
     const MIN_BODY_SIZE: usize = {min};
@@ -272,7 +304,7 @@ impl Emitter<'_> {
 {encode}        Ok(())
     }}
 
-    #[allow(unused_variables, clippy::let_and_return)]
+    #[allow(unused_variables)]
     fn decode_body({unused_r}r: &mut {rt}::Reader<'_>) -> ::core::result::Result<Self, {rt}::DecodeError> {{
 {decode}        Ok(Self {{
 {build}        }})
@@ -283,6 +315,7 @@ impl Emitter<'_> {
     }}
 }}
 
+#[allow(clippy::all)]
 impl {rt}::testing::Sample for {name} {{
     #[allow(unused_variables)]
     fn sample({unused_g}g: &mut {rt}::testing::SampleGen) -> Self {{
@@ -291,6 +324,7 @@ impl {rt}::testing::Sample for {name} {{
     }}
 }}
 
+#[allow(clippy::all)]
 impl {rt}::Dump for {name} {{
     #[allow(unused_variables)]
     fn dump(&self, path: &str, out: &mut ::std::string::String) {{
@@ -309,7 +343,10 @@ impl {rt}::Dump for {name} {{
                 TypeRef::Primitive(Primitive::String) => format!(
                     "        {rt}::runtime::string::encode({expr}, out).map_err(|len| {rt}::EncodeError::StringTooLong {{ type_name: \"{full}\", field: \"{field}\", len }})?;\n"
                 ),
-                TypeRef::Primitive(_) => format!("        {rt}::Primitive::encode(*{expr}, out);\n"),
+                TypeRef::Primitive(_) => {
+                    let value = expr.strip_prefix('&').map_or_else(|| format!("*{expr}"), str::to_owned);
+                    format!("        {rt}::Primitive::encode({value}, out);\n")
+                }
                 TypeRef::Struct(_) => format!("        {rt}::Message::encode_body({expr}, out)?;\n"),
             };
         };
@@ -322,7 +359,10 @@ impl {rt}::Dump for {name} {{
             );
         }
         if rest.is_empty() && Self::is_plain(ty) {
-            let _ = writeln!(code, "        {rt}::Primitive::encode_slice(&({expr})[..], out);");
+            let _ = writeln!(
+                code,
+                "        {rt}::Primitive::encode_slice(&({expr})[..], out);"
+            );
         } else {
             let item = format!("item_{depth}");
             let _ = writeln!(code, "        for {item} in ({expr}).iter() {{");
@@ -342,12 +382,14 @@ impl {rt}::Dump for {name} {{
                     format!("{rt}::runtime::string::decode(r).map_err({err})?")
                 }
                 TypeRef::Primitive(p) => {
-                    format!("<{} as {rt}::Primitive>::decode(r).map_err({err})?", rust_primitive(*p))
+                    format!(
+                        "<{} as {rt}::Primitive>::decode(r).map_err({err})?",
+                        rust_primitive(*p)
+                    )
                 }
-                TypeRef::Struct(_) => format!(
-                    "<{} as {rt}::Message>::decode_body(r)?",
-                    self.elem_type(ty)
-                ),
+                TypeRef::Struct(_) => {
+                    format!("<{} as {rt}::Message>::decode_body(r)?", self.elem_type(ty))
+                }
             };
         };
         let plain = rest.is_empty() && Self::is_plain(ty);
@@ -382,8 +424,12 @@ impl {rt}::Dump for {name} {{
         let rt = &self.opts.runtime;
         let Some((_, rest)) = dims.split_first() else {
             return match ty {
-                TypeRef::Primitive(Primitive::String) => format!("{rt}::runtime::string::size({expr})"),
-                TypeRef::Primitive(p) => format!("<{} as {rt}::Primitive>::SIZE", rust_primitive(*p)),
+                TypeRef::Primitive(Primitive::String) => {
+                    format!("{rt}::runtime::string::size({expr})")
+                }
+                TypeRef::Primitive(p) => {
+                    format!("<{} as {rt}::Primitive>::SIZE", rust_primitive(*p))
+                }
                 TypeRef::Struct(_) => format!("{rt}::Message::body_size({expr})"),
             };
         };
@@ -400,7 +446,10 @@ impl {rt}::Dump for {name} {{
     fn sample(&self, ty: &TypeRef, dims: &[Dim]) -> String {
         let rt = &self.opts.runtime;
         let Some((d, rest)) = dims.split_first() else {
-            return format!("<{} as {rt}::testing::Sample>::sample(g)", self.elem_type(ty));
+            return format!(
+                "<{} as {rt}::testing::Sample>::sample(g)",
+                self.elem_type(ty)
+            );
         };
         let inner = self.sample(ty, rest);
         match d {

@@ -16,19 +16,27 @@ pub fn check(schema: &Schema) -> Result<(), SchemaError> {
         };
         let rust = rust_type_name(&s.name);
         if rust.is_empty() || FORBIDDEN.contains(&rust.as_str()) {
-            return Err(err(s.line, format!("struct name '{}' has no Rust name", s.name)));
-        }
-        if let Some(other) = rust_names.insert((s.package.clone(), rust.clone()), s.name.clone())
-        {
             return Err(err(
                 s.line,
-                format!("structs '{other}' and '{}' would both be Rust type {rust}", s.name),
+                format!("struct name '{}' has no Rust name", s.name),
+            ));
+        }
+        if let Some(other) = rust_names.insert((s.package.clone(), rust.clone()), s.name.clone()) {
+            return Err(err(
+                s.line,
+                format!(
+                    "structs '{other}' and '{}' would both be Rust type {rust}",
+                    s.name
+                ),
             ));
         }
         let mut seen: HashMap<&str, usize> = HashMap::new();
         for (i, m) in s.members.iter().enumerate() {
             if FORBIDDEN.contains(&m.name.as_str()) {
-                return Err(err(m.line, format!("member name '{}' is reserved in Rust", m.name)));
+                return Err(err(
+                    m.line,
+                    format!("member name '{}' is reserved in Rust", m.name),
+                ));
             }
             if let Some(prev) = seen.insert(&m.name, m.line) {
                 return Err(err(
@@ -38,7 +46,10 @@ pub fn check(schema: &Schema) -> Result<(), SchemaError> {
             }
             if let TypeRef::Struct(t) = &m.ty {
                 if schema.get(t).is_none() {
-                    return Err(err(m.line, format!("unknown type '{t}' for member '{}'", m.name)));
+                    return Err(err(
+                        m.line,
+                        format!("unknown type '{t}' for member '{}'", m.name),
+                    ));
                 }
             }
             for d in &m.dims {
@@ -57,7 +68,10 @@ pub fn check(schema: &Schema) -> Result<(), SchemaError> {
                 if !is_int || !p.dims.is_empty() {
                     return Err(err(
                         m.line,
-                        format!("array size '{size}' of member '{}' is not a scalar integer", m.name),
+                        format!(
+                            "array size '{size}' of member '{}' is not a scalar integer",
+                            m.name
+                        ),
                     ));
                 }
             }
@@ -89,15 +103,21 @@ mod tests {
         let e = error("struct a_t {\n  double v[n];\n  int32_t n;\n}");
         assert!(e.starts_with("bad.lcm:2: array size 'n'"), "{e}");
         let e = error("struct a_t {\n double n;\n double v[n];\n}");
-        assert!(e.starts_with("bad.lcm:3:") && e.contains("not a scalar integer"), "{e}");
+        assert!(
+            e.starts_with("bad.lcm:3:") && e.contains("not a scalar integer"),
+            "{e}"
+        );
         let e = error("struct a_t {\n int8_t x;\n int8_t x;\n}");
         assert!(e.starts_with("bad.lcm:3: member 'x' is already"), "{e}");
         let e = error("struct a_t {\n int8_t x\n}");
-        assert!(e.starts_with("bad.lcm:3: expected ';'"), "{e}");
+        assert!(e.starts_with("bad.lcm:3: expected ';' or ','"), "{e}");
         let e = error("struct a_t {\n const int8_t X = 300;\n}");
         assert!(e.starts_with("bad.lcm:2:") && e.contains("'300'"), "{e}");
         let e = error("struct a_t { int8_t x; }\nstruct a_t { int8_t y; }");
-        assert!(e.starts_with("bad.lcm:2: struct a_t is already defined at bad.lcm:1"), "{e}");
+        assert!(
+            e.starts_with("bad.lcm:2: struct a_t is already defined at bad.lcm:1"),
+            "{e}"
+        );
         let e = error("struct a_t {\n /* open\n");
         assert!(e.starts_with("bad.lcm:2: unterminated"), "{e}");
         let e = error("struct a_t {\n int8_t self;\n}");
@@ -116,7 +136,7 @@ mod tests {
         )
         .unwrap();
         let x = s.get("a.b.x_t").unwrap();
-        assert_eq!(x.members.len(), 13);
+        assert_eq!(x.members.len(), 12);
         assert_eq!(x.constants.len(), 3);
         assert_eq!(x.member("d").unwrap().dims.len(), 3);
     }
