@@ -1,0 +1,3 @@
+//! The simulated TIAGo. So far: its kinematics ([`kinematics`]) from PAL's URDF.
+
+pub mod kinematics;
