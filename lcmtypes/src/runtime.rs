@@ -384,6 +384,10 @@ pub struct TypeInfo {
     pub validate: fn(&[u8]) -> Result<(), DecodeError>,
     /// Encodes the sample value of `(seed, max_len)`.
     pub sample: fn(u64, usize) -> Vec<u8>,
+    /// Decodes a whole message and encodes it again (what an LCM peer's re-encoding must equal).
+    pub reencode: fn(&[u8]) -> Result<Vec<u8>, DecodeError>,
+    /// The sample value of `(seed, max_len)` as the value itself reports it, for property tests.
+    pub sampled: fn(u64, usize) -> crate::testing::Sampled,
 }
 
 impl TypeInfo {
@@ -396,6 +400,18 @@ impl TypeInfo {
             sample: |seed, max_len| {
                 let m = M::sample(&mut crate::testing::SampleGen::new(seed, max_len));
                 m.encode().expect("samples have consistent sizes")
+            },
+            reencode: |data| {
+                let m = M::decode(data)?;
+                Ok(m.encode().expect("a decoded message has consistent sizes"))
+            },
+            sampled: |seed, max_len| {
+                let m = M::sample(&mut crate::testing::SampleGen::new(seed, max_len));
+                crate::testing::Sampled {
+                    bytes: m.encode().expect("samples have consistent sizes"),
+                    encoded_size: m.encoded_size(),
+                    dump: m.dump_string(),
+                }
             },
         }
     }

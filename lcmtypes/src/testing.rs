@@ -103,6 +103,14 @@ impl<T: Sample, const N: usize> Sample for [T; N] {
     }
 }
 
+/// A sample value as it reports itself: its encoding, its `encoded_size()` and its dump.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Sampled {
+    pub bytes: Vec<u8>,
+    pub encoded_size: usize,
+    pub dump: String,
+}
+
 /// The canonical dump: one `path value` line per scalar.
 pub trait Dump {
     fn dump(&self, path: &str, out: &mut String);

@@ -3,7 +3,8 @@
 //! It reads `.lcm` schemas (packages, primitives, strings, nested and cross-file structs,
 //! fixed and variable multi-dimensional arrays, constants), checks them, computes each type's
 //! fingerprint exactly as lcm-gen does ([`hash`]), and emits Rust structs with encode, decode,
-//! encoded size and fingerprint ([`rust`]). Schema errors carry the file and line.
+//! encoded size and fingerprint ([`rust`]). Schema errors carry the file and line. For interop
+//! tests it also emits a C harness over lcm-gen's C code ([`c`]).
 //!
 //! ```no_run
 //! let schema = lcmgen::Generator::new().dir("lcmtypes").load().unwrap();
@@ -11,6 +12,7 @@
 //! ```
 
 pub mod ast;
+pub mod c;
 pub mod hash;
 mod naming;
 pub mod parse;

@@ -177,9 +177,7 @@ impl Parser<'_> {
             match t {
                 Tok::Word(w) if w == "package" => {
                     self.pos += 1;
-                    if !structs.is_empty() {
-                        return Err(self.error("'package' must come before any struct"));
-                    }
+                    // As in lcm-gen, a package statement applies to the structs after it.
                     self.package = self.word("a package name")?;
                     self.punct(';')?;
                 }

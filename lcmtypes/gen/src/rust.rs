@@ -304,7 +304,7 @@ impl {rt}::Message for {name} {{
 {encode}        Ok(())
     }}
 
-    #[allow(unused_variables)]
+    #[allow(unused_variables, non_snake_case)]
     fn decode_body({unused_r}r: &mut {rt}::Reader<'_>) -> ::core::result::Result<Self, {rt}::DecodeError> {{
 {decode}        Ok(Self {{
 {build}        }})
@@ -317,7 +317,7 @@ impl {rt}::Message for {name} {{
 
 #[allow(clippy::all)]
 impl {rt}::testing::Sample for {name} {{
-    #[allow(unused_variables)]
+    #[allow(unused_variables, non_snake_case)]
     fn sample({unused_g}g: &mut {rt}::testing::SampleGen) -> Self {{
 {sample}        Self {{
 {build}        }}

@@ -140,4 +140,17 @@ mod tests {
         assert_eq!(x.constants.len(), 3);
         assert_eq!(x.member("d").unwrap().dims.len(), 3);
     }
+
+    #[test]
+    fn a_package_statement_applies_to_the_structs_after_it() {
+        let s = schema_from_str(
+            "two.lcm",
+            "package a; struct x_t { int8_t v; }\npackage b; struct y_t { a.x_t x; x_t local; }\n\
+             struct x_t { double w; }",
+        )
+        .unwrap();
+        assert!(s.get("a.x_t").is_some() && s.get("b.x_t").is_some());
+        let y = s.get("b.y_t").unwrap();
+        assert_eq!(y.member("local").unwrap().ty, crate::TypeRef::Struct("b.x_t".into()));
+    }
 }
