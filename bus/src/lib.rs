@@ -26,7 +26,7 @@ use std::sync::Arc;
 pub use error::BusError;
 pub use inproc::InprocBus;
 #[cfg(feature = "lcm")]
-pub use lcm::LcmBus;
+pub use lcm::{LcmBus, LcmOptions};
 pub use pattern::ChannelPattern;
 pub use typed::{BusExt, ChannelStats, DecodeReport, TypedReceived};
 pub use url::{BusUrl, Scheme};

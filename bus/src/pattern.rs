@@ -13,10 +13,13 @@ pub struct ChannelPattern {
 impl ChannelPattern {
     /// Compiles `pattern`, anchored at both ends.
     pub fn new(pattern: &str) -> Result<Self, BusError> {
-        let regex = Regex::new(&format!("^(?:{pattern})$")).map_err(|e| BusError::BadPattern {
+        let bad = |e: regex::Error| BusError::BadPattern {
             pattern: pattern.to_owned(),
             reason: e.to_string(),
-        })?;
+        };
+        // Checked alone first: `A)|(B` is invalid, though `^(?:A)|(B)$` would compile.
+        Regex::new(pattern).map_err(bad)?;
+        let regex = Regex::new(&format!("^(?:{pattern})$")).map_err(bad)?;
         Ok(Self {
             source: pattern.to_owned(),
             regex,
@@ -51,9 +54,11 @@ mod tests {
 
     #[test]
     fn bad_regex_is_an_error() {
-        assert!(matches!(
-            ChannelPattern::new("("),
-            Err(BusError::BadPattern { .. })
-        ));
+        for bad in ["(", "A)|(B"] {
+            assert!(
+                matches!(ChannelPattern::new(bad), Err(BusError::BadPattern { .. })),
+                "{bad}"
+            );
+        }
     }
 }
