@@ -22,6 +22,8 @@ enum Command {
     Replay(cli::replay::Args),
     /// Summarise an LCM event log: channels, counts, rates, duration, types.
     LogInfo(cli::log_info::Args),
+    /// The simulated TIAGo without a bus: the arm waves; writes frames, a contact sheet, truth.
+    Sim(cli::sim::Args),
     /// Benchmarks that print a table.
     #[command(subcommand)]
     Bench(cli::bench::Bench),
@@ -38,6 +40,7 @@ fn main() -> std::process::ExitCode {
         Command::Replay(a) => cli::replay::run(a),
         Command::LogInfo(a) => cli::log_info::run(a),
         Command::Bench(b) => cli::bench::run(b),
+        Command::Sim(a) => cli::sim::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

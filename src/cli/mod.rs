@@ -4,3 +4,4 @@ pub mod bench;
 pub mod log_info;
 pub mod record;
 pub mod replay;
+pub mod sim;

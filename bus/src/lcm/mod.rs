@@ -363,9 +363,8 @@ impl Bus for LcmBus {
             pattern: pattern.to_owned(),
             reason,
         };
-        // The pattern must be a regular expression by itself (not only once wrapped), so
+        // A regular expression by itself, not only once wrapped (ChannelPattern checks), so
         // that wrapping it cannot change its meaning.
-        regex::Regex::new(pattern).map_err(|e| bad(e.to_string()))?;
         ChannelPattern::new(pattern)?;
         let c_pattern = CString::new(format!("({pattern})"))
             .map_err(|_| bad("contains a NUL byte".to_owned()))?;
