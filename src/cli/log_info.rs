@@ -203,6 +203,29 @@ fn channel_report((channel, t): (String, ChannelTally)) -> ChannelReport {
     }
 }
 
+/// How many types a table row names; the rest are counted.
+const TYPES_SHOWN: usize = 3;
+
+/// A channel's types for the table: the most frequent first, at most [`TYPES_SHOWN`] named.
+fn type_summary(types: &[TypeReport]) -> String {
+    if let [only] = types {
+        return only.name.clone();
+    }
+    let mut sorted: Vec<&TypeReport> = types.iter().collect();
+    sorted.sort_by(|a, b| b.events.cmp(&a.events).then_with(|| a.name.cmp(&b.name)));
+    let mut parts: Vec<String> = sorted
+        .iter()
+        .take(TYPES_SHOWN)
+        .map(|t| format!("{} ({})", t.name, t.events))
+        .collect();
+    let rest = &sorted[sorted.len().min(TYPES_SHOWN)..];
+    if !rest.is_empty() {
+        let events: u64 = rest.iter().map(|t| t.events).sum();
+        parts.push(format!("{} more types ({events})", rest.len()));
+    }
+    parts.join(", ")
+}
+
 /// The report as a table for people.
 fn table(r: &Report) -> String {
     let mut out = format!("log       {} ({} bytes)\n", r.file, r.file_bytes);
@@ -231,16 +254,7 @@ fn table(r: &Report) -> String {
             .channels
             .iter()
             .map(|c| {
-                let types = if c.types.len() == 1 {
-                    c.types[0].name.clone()
-                } else {
-                    let each: Vec<String> = c
-                        .types
-                        .iter()
-                        .map(|t| format!("{} ({})", t.name, t.events))
-                        .collect();
-                    each.join(", ")
-                };
+                let types = type_summary(&c.types);
                 [
                     c.channel.clone(),
                     c.events.to_string(),
