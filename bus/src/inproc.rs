@@ -127,53 +127,15 @@ impl Bus for InprocBus {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::time::Duration;
-
-    fn collect(bus: &dyn Bus, pattern: &str) -> (Subscription, mpsc::Receiver<(String, Vec<u8>)>) {
-        let (tx, rx) = mpsc::channel();
-        let sub = bus
-            .subscribe(
-                pattern,
-                Box::new(move |m: &Received| {
-                    let _ = tx.send((m.channel.to_string(), m.data.to_vec()));
-                }),
-            )
-            .unwrap();
-        (sub, rx)
-    }
+    use crate::conformance::{self, collect, WAIT};
 
     #[test]
-    fn delivers_in_order_to_matching_subscribers() {
+    fn conforms() {
         let bus = InprocBus::new("inproc");
-        let (_a, ra) = collect(&*bus, "A");
-        let (_all, rall) = collect(&*bus, ".*");
-        for i in 0..100u8 {
-            bus.publish(if i % 2 == 0 { "A" } else { "B" }, &[i])
-                .unwrap();
-        }
-        let t = Duration::from_secs(5);
-        for i in (0..100u8).step_by(2) {
-            assert_eq!(ra.recv_timeout(t).unwrap(), ("A".into(), vec![i]));
-        }
-        for i in 0..100u8 {
-            assert_eq!(rall.recv_timeout(t).unwrap().1, vec![i]);
-        }
-        assert!(ra.try_recv().is_err());
-    }
-
-    #[test]
-    fn dropping_the_subscription_stops_delivery() {
-        let bus = InprocBus::new("inproc");
-        let (sub, rx) = collect(&*bus, "X");
-        bus.publish("X", b"1").unwrap();
-        assert_eq!(rx.recv_timeout(Duration::from_secs(5)).unwrap().1, b"1");
-        drop(sub);
-        bus.publish("X", b"2").unwrap();
-        // The unsubscribe was queued before the publish, so nothing more arrives.
-        let (_probe, probe) = collect(&*bus, "X");
-        bus.publish("X", b"3").unwrap();
-        assert_eq!(probe.recv_timeout(Duration::from_secs(5)).unwrap().1, b"3");
-        assert!(rx.try_recv().is_err());
+        conformance::delivers_in_order(&*bus, &*bus, "");
+        conformance::patterns_match_whole_names(&*bus, &*bus, "");
+        conformance::dropping_the_subscription_stops_delivery(&*bus, &*bus, "");
+        conformance::typed_garbage_is_counted(&*bus, &*bus, "");
     }
 
     #[test]
@@ -190,7 +152,7 @@ mod tests {
             .unwrap();
         let (_p, rx) = collect(&*bus, "PONG");
         bus.publish("PING", b"hi").unwrap();
-        assert_eq!(rx.recv_timeout(Duration::from_secs(5)).unwrap().1, b"hi");
+        assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"hi");
     }
 
     #[test]
@@ -199,7 +161,7 @@ mod tests {
         let b = InprocBus::named("shared-test");
         let (_s, rx) = collect(&*b, "C");
         a.publish("C", b"x").unwrap();
-        assert_eq!(rx.recv_timeout(Duration::from_secs(5)).unwrap().1, b"x");
+        assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"x");
         assert_eq!(a.url(), "inproc://shared-test");
     }
 }

@@ -13,6 +13,7 @@
 //! - `zenoh…` — reserved for the Zenoh backend.
 
 pub mod actor;
+pub mod conformance;
 mod error;
 mod inproc;
 #[cfg(feature = "lcm")]

@@ -9,16 +9,14 @@
 #![cfg(feature = "lcm")]
 
 use std::process::{Command, Stdio};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use bus::{Bus, BusError, BusExt, ChannelStats, LcmBus, LcmOptions, Received, Subscription};
-use lcmtypes::selfother::{Contingency, Header};
-use lcmtypes::Message;
+use bus::conformance::{self, collect};
+use bus::{Bus, BusError, LcmBus, LcmOptions, Received, Subscription};
 
-/// How long a test waits for something that should arrive at once.
-const WAIT: Duration = Duration::from_secs(10);
+use bus::conformance::WAIT;
 
 fn udpm(port: u16) -> String {
     format!("udpm://239.255.76.67:{port}?ttl=0")
@@ -30,34 +28,24 @@ fn unlimited(url: &str) -> LcmBus {
     LcmBus::open_with(url, LcmOptions { queue_capacity: 0 }).unwrap()
 }
 
-fn collect(bus: &dyn Bus, pattern: &str) -> (Subscription, Receiver<(String, Vec<u8>)>) {
-    let (tx, rx) = mpsc::channel();
-    let sub = bus
-        .subscribe(
-            pattern,
-            Box::new(move |m: &Received| {
-                let _ = tx.send((m.channel.to_string(), m.data.to_vec()));
-            }),
-        )
-        .unwrap();
-    (sub, rx)
-}
-
 #[test]
-fn udpm_small_messages_flow_between_two_buses_in_order() {
+fn udpm_conforms() {
     let url = udpm(7761);
     let (a, b) = (unlimited(&url), unlimited(&url));
     assert_eq!(a.url(), url);
-    let (_sub, rx) = collect(&b, "LF1_SMALL");
-    for i in 0..50u8 {
-        a.publish("LF1_SMALL", &vec![i; usize::from(i) + 1])
-            .unwrap();
-    }
-    for i in 0..50u8 {
-        let (channel, data) = rx.recv_timeout(WAIT).unwrap();
-        assert_eq!(channel, "LF1_SMALL");
-        assert_eq!(data, vec![i; usize::from(i) + 1]);
-    }
+    conformance::delivers_in_order(&a, &b, "LF1_");
+    conformance::patterns_match_whole_names(&a, &b, "LF1_");
+    conformance::dropping_the_subscription_stops_delivery(&a, &b, "LF1_");
+    conformance::typed_garbage_is_counted(&a, &b, "LF1_");
+}
+
+#[test]
+fn memq_conforms() {
+    let bus = unlimited("memq://");
+    conformance::delivers_in_order(&bus, &bus, "");
+    conformance::patterns_match_whole_names(&bus, &bus, "");
+    conformance::dropping_the_subscription_stops_delivery(&bus, &bus, "");
+    conformance::typed_garbage_is_counted(&bus, &bus, "");
 }
 
 #[test]
@@ -85,98 +73,6 @@ fn udpm_carries_a_921600_byte_frame() {
     assert_eq!(data.len(), 921_600);
     let attempt = data[0]; // frame(k)[0] == k
     assert_eq!(data, frame(attempt));
-}
-
-#[test]
-fn udpm_patterns_match_whole_channel_names() {
-    let url = udpm(7763);
-    let (a, b) = (unlimited(&url), unlimited(&url));
-    let (_cam, cam) = collect(&b, "LF3_CAM.*");
-    let (_ab, ab) = collect(&b, "LF3_A|LF3_B");
-    let (_n, numbered) = collect(&b, r"LF3_N\d+");
-    // Non-matching channels go first: were they delivered, they would arrive first.
-    for channel in [
-        "LF3_IMU",
-        "LF3_AB",
-        "X_LF3_CAM",
-        "LF3_CAM_RGB",
-        "LF3_A",
-        "LF3_CAM_DEPTH",
-        "LF3_B",
-        "LF3_Nx",
-        "LF3_N12",
-    ] {
-        a.publish(channel, channel.as_bytes()).unwrap();
-    }
-    for want in ["LF3_CAM_RGB", "LF3_CAM_DEPTH"] {
-        assert_eq!(
-            cam.recv_timeout(WAIT).unwrap(),
-            (want.into(), want.as_bytes().to_vec())
-        );
-    }
-    for want in ["LF3_A", "LF3_B"] {
-        assert_eq!(ab.recv_timeout(WAIT).unwrap().0, want);
-    }
-    assert_eq!(numbered.recv_timeout(WAIT).unwrap().0, "LF3_N12");
-    assert!(cam.try_recv().is_err());
-    assert!(ab.try_recv().is_err());
-    assert!(numbered.try_recv().is_err());
-}
-
-#[test]
-fn udpm_dropping_the_subscription_stops_delivery_and_frees_the_handler() {
-    let url = udpm(7764);
-    let (a, b) = (unlimited(&url), unlimited(&url));
-    // The probe is there from the start: liblcm matches subscriptions when it dispatches,
-    // so a subscription made later could still see messages published before it.
-    let (_probe, probe) = collect(&b, "LF4_X");
-    let (sub, rx) = collect(&b, "LF4_X");
-    a.publish("LF4_X", b"1").unwrap();
-    assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"1");
-    drop(sub);
-    a.publish("LF4_X", b"2").unwrap();
-    a.publish("LF4_X", b"3").unwrap();
-    // Once the probe has seen "3", "2" and "3" have been dispatched (LCM keeps order).
-    for want in [b"1", b"2", b"3"] {
-        assert_eq!(probe.recv_timeout(WAIT).unwrap().1, want);
-    }
-    // Nothing more reached the dropped handler, and the bus freed it (with its sender).
-    assert_eq!(rx.recv_timeout(WAIT), Err(RecvTimeoutError::Disconnected));
-}
-
-#[test]
-fn udpm_typed_garbage_is_counted_and_later_messages_still_flow() {
-    let url = udpm(7765);
-    let (a, b) = (unlimited(&url), unlimited(&url));
-    let stats = ChannelStats::new();
-    let (tx, rx) = mpsc::channel();
-    let _s = b
-        .subscribe_msg::<Contingency, _>("LF5_CONTINGENCY", Arc::clone(&stats), move |m| {
-            let _ = tx.send(m.msg);
-        })
-        .unwrap();
-    let good = Contingency {
-        header: Header {
-            utime: 7,
-            ..Default::default()
-        },
-        p_contingent: 0.75,
-        ..Default::default()
-    };
-    let bytes = good.encode().unwrap();
-    a.publish("LF5_CONTINGENCY", &bytes[..bytes.len() - 1])
-        .unwrap(); // truncated
-    a.publish("LF5_CONTINGENCY", b"not an lcm message").unwrap(); // wrong fingerprint
-    a.publish_msg("LF5_CONTINGENCY", &good).unwrap();
-    assert_eq!(rx.recv_timeout(WAIT).unwrap(), good);
-    let c = stats.counters("LF5_CONTINGENCY");
-    assert_eq!((c.received, c.decode_errors), (3, 2));
-    let reports = stats.decode_reports();
-    assert_eq!(reports.len(), 1);
-    assert!(matches!(
-        reports[0].last.kind,
-        lcmtypes::DecodeErrorKind::Fingerprint { .. }
-    ));
 }
 
 /// Set in the child process of [`udpm_reaches_another_process`]: the URL to publish on.

@@ -1,0 +1,146 @@
+//! What every bus backend must do, as checks a backend's tests call with a publishing and a
+//! subscribing bus (the same bus for in-process, two buses on one URL for LCM). Each check
+//! panics with a message when the backend misbehaves: this module is test support.
+//!
+//! Channel names start with the caller's `prefix`, so checks running in parallel on a shared
+//! network bus cannot hear each other.
+
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::Duration;
+
+use lcmtypes::selfother::{Contingency, Header};
+use lcmtypes::{DecodeErrorKind, Message};
+
+use crate::{Bus, BusExt, ChannelStats, Received, Subscription};
+
+/// How long a check waits for a message that must come.
+pub const WAIT: Duration = Duration::from_secs(10);
+
+/// Subscribes to `pattern` and forwards every (channel, payload) to the returned receiver.
+pub fn collect(bus: &dyn Bus, pattern: &str) -> (Subscription, Receiver<(String, Vec<u8>)>) {
+    let (tx, rx) = mpsc::channel();
+    let sub = bus
+        .subscribe(
+            pattern,
+            Box::new(move |m: &Received| {
+                let _ = tx.send((m.channel.to_string(), m.data.to_vec()));
+            }),
+        )
+        .expect("subscribing");
+    (sub, rx)
+}
+
+/// Messages of many sizes arrive intact and in publish order.
+pub fn delivers_in_order(publisher: &dyn Bus, subscriber: &dyn Bus, prefix: &str) {
+    let channel = format!("{prefix}ORDER");
+    let (_sub, rx) = collect(subscriber, &channel);
+    for i in 0..50u8 {
+        publisher
+            .publish(&channel, &vec![i; usize::from(i) + 1])
+            .expect("publishing");
+    }
+    for i in 0..50u8 {
+        let (c, data) = rx
+            .recv_timeout(WAIT)
+            .unwrap_or_else(|e| panic!("message {i} never arrived: {e}"));
+        assert_eq!(c, channel);
+        assert_eq!(data, vec![i; usize::from(i) + 1], "message {i}");
+    }
+}
+
+/// Patterns match whole channel names: `P_CAM.*`, `P_A|P_B`, `P_N\d+`.
+pub fn patterns_match_whole_names(publisher: &dyn Bus, subscriber: &dyn Bus, prefix: &str) {
+    let p = prefix;
+    let (_cam, cam) = collect(subscriber, &format!("{p}CAM.*"));
+    let (_ab, ab) = collect(subscriber, &format!("{p}A|{p}B"));
+    let (_n, numbered) = collect(subscriber, &format!(r"{p}N\d+"));
+    // Non-matching channels go first: were they delivered, they would arrive first.
+    for name in ["IMU", "AB", "CAM_RGB", "A", "CAM_DEPTH", "B", "Nx", "N12"] {
+        let channel = format!("{p}{name}");
+        publisher
+            .publish(&channel, channel.as_bytes())
+            .expect("publishing");
+    }
+    publisher
+        .publish(&format!("X_{p}CAM"), b"no")
+        .expect("publishing");
+    for want in ["CAM_RGB", "CAM_DEPTH"] {
+        let want = format!("{p}{want}");
+        assert_eq!(
+            cam.recv_timeout(WAIT).unwrap(),
+            (want.clone(), want.into_bytes())
+        );
+    }
+    for want in ["A", "B"] {
+        assert_eq!(ab.recv_timeout(WAIT).unwrap().0, format!("{p}{want}"));
+    }
+    assert_eq!(numbered.recv_timeout(WAIT).unwrap().0, format!("{p}N12"));
+    // A last message on every subscription proves nothing else was queued before it.
+    for (name, rx) in [("CAM_END", &cam), ("A", &ab), ("N0", &numbered)] {
+        let channel = format!("{p}{name}");
+        publisher.publish(&channel, b"end").expect("publishing");
+        assert_eq!(
+            rx.recv_timeout(WAIT).unwrap().0,
+            channel,
+            "an unexpected message"
+        );
+    }
+}
+
+/// Dropping a subscription stops delivery to it and frees its handler.
+pub fn dropping_the_subscription_stops_delivery(
+    publisher: &dyn Bus,
+    subscriber: &dyn Bus,
+    prefix: &str,
+) {
+    let channel = format!("{prefix}DROP");
+    // The probe is there from the start, so it sees every message, in order.
+    let (_probe, probe) = collect(subscriber, &channel);
+    let (sub, rx) = collect(subscriber, &channel);
+    publisher.publish(&channel, b"1").unwrap();
+    assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"1");
+    drop(sub);
+    publisher.publish(&channel, b"2").unwrap();
+    publisher.publish(&channel, b"3").unwrap();
+    for want in [b"1", b"2", b"3"] {
+        assert_eq!(probe.recv_timeout(WAIT).unwrap().1, want);
+    }
+    // Nothing more reached the dropped handler, and the bus freed it (with its sender).
+    assert_eq!(rx.recv_timeout(WAIT), Err(RecvTimeoutError::Disconnected));
+}
+
+/// Messages that do not decode are counted per channel and dropped; later ones still flow.
+pub fn typed_garbage_is_counted(publisher: &dyn Bus, subscriber: &dyn Bus, prefix: &str) {
+    let channel = format!("{prefix}CONTINGENCY");
+    let stats = ChannelStats::new();
+    let (tx, rx) = mpsc::channel();
+    let _s = subscriber
+        .subscribe_msg::<Contingency, _>(&channel, Arc::clone(&stats), move |m| {
+            let _ = tx.send(m.msg);
+        })
+        .unwrap();
+    let good = Contingency {
+        header: Header {
+            utime: 7,
+            ..Default::default()
+        },
+        p_contingent: 0.75,
+        ..Default::default()
+    };
+    let bytes = good.encode().unwrap();
+    publisher
+        .publish(&channel, &bytes[..bytes.len() - 1])
+        .unwrap(); // truncated
+    publisher.publish(&channel, b"not an lcm message").unwrap(); // wrong fingerprint
+    publisher.publish_msg(&channel, &good).unwrap();
+    assert_eq!(rx.recv_timeout(WAIT).unwrap(), good);
+    let c = stats.counters(&channel);
+    assert_eq!((c.received, c.decode_errors), (3, 2));
+    let reports = stats.decode_reports();
+    assert_eq!(reports.len(), 1);
+    assert!(matches!(
+        reports[0].last.kind,
+        DecodeErrorKind::Fingerprint { .. }
+    ));
+}
