@@ -24,6 +24,9 @@ enum Command {
     LogInfo(cli::log_info::Args),
     /// The simulated TIAGo without a bus: the arm waves; writes frames, a contact sheet, truth.
     Sim(cli::sim::Args),
+    /// Run one actor as this process, on a bus.
+    #[command(subcommand)]
+    Actor(cli::actor::Actor),
     /// Benchmarks that print a table.
     #[command(subcommand)]
     Bench(cli::bench::Bench),
@@ -39,6 +42,7 @@ fn main() -> std::process::ExitCode {
         Command::Record(a) => cli::record::run(a),
         Command::Replay(a) => cli::replay::run(a),
         Command::LogInfo(a) => cli::log_info::run(a),
+        Command::Actor(a) => cli::actor::run(a),
         Command::Bench(b) => cli::bench::run(b),
         Command::Sim(a) => cli::sim::run(a),
     };

@@ -1,7 +1,24 @@
 //! The subcommands: each a module with its clap `Args` and a `run`.
 
+pub mod actor;
 pub mod bench;
 pub mod log_info;
 pub mod record;
 pub mod replay;
 pub mod sim;
+
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use anyhow::Context;
+
+/// A flag raised by the first SIGINT or SIGTERM; a second one ends the process.
+pub fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(signal, 1, stop.clone())
+            .and_then(|_| signal_hook::flag::register(signal, stop.clone()))
+            .context("installing the signal handler")?;
+    }
+    Ok(stop)
+}

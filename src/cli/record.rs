@@ -7,7 +7,7 @@
 //! waits for messages, the log is flushed every 200 ms, so it can be read while recording.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -55,7 +55,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(secs) => Some(Instant::now() + Duration::from_secs_f64(secs.min(1e9))),
         None => None,
     };
-    let stop = stop_on_signals()?;
+    let stop = super::stop_on_signals()?;
     let bus = bus::open(&args.bus).with_context(|| format!("opening bus {}", args.bus))?;
     let mut log = LogWriter::create(&args.output)?;
 
@@ -114,17 +114,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.output.display()
     );
     Ok(())
-}
-
-/// A flag raised by the first SIGINT or SIGTERM; a second one ends the process.
-fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
-    let stop = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register_conditional_shutdown(signal, 1, stop.clone())
-            .and_then(|_| signal_hook::flag::register(signal, stop.clone()))
-            .context("installing the signal handler")?;
-    }
-    Ok(stop)
 }
 
 /// Now, in µs since the Unix epoch (0 if the clock is set before it).

@@ -8,26 +8,62 @@ use sim::world::Sim;
 use std::io::Write;
 use std::path::PathBuf;
 
+/// Which scene, as `selfother sim` and `selfother actor sim` take it.
 #[derive(clap::Args)]
-pub struct Args {
+pub struct SceneArgs {
     /// Scene: mirror, robot, human, sync, static, noise or mirror+human [default: mirror].
     #[arg(long)]
     scene: Option<SceneKind>,
     /// Seed of every random draw [default: 0].
     #[arg(long)]
     seed: Option<u64>,
-    /// Camera frames to simulate (30 per simulated second).
-    #[arg(long, default_value_t = 90)]
-    frames: u64,
-    /// Write frame_NNNNN.png, contact_sheet.png and truth.jsonl into this directory.
-    #[arg(long, value_name = "DIR")]
-    write_png: Option<PathBuf>,
     /// Channel order of the frames: rgb8 or bgr8 [default: rgb8] (PNGs are always RGB).
     #[arg(long)]
     encoding: Option<Encoding>,
     /// A JSON SceneConfig (see --print-config); --scene, --seed and --encoding override it.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
+}
+
+impl SceneArgs {
+    /// The scene configuration these arguments give, checked.
+    pub fn load(&self) -> anyhow::Result<SceneConfig> {
+        let mut c = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?;
+                serde_json::from_str(&text)
+                    .with_context(|| format!("parsing {}", path.display()))?
+            }
+            None => SceneConfig::new(self.scene.unwrap_or_default(), self.seed.unwrap_or(0)),
+        };
+        if self.config.is_some() {
+            if let Some(scene) = self.scene {
+                // Scene-specific defaults (e.g. the noise scene's camera) only come with a fresh config.
+                c.scene = scene;
+            }
+            if let Some(seed) = self.seed {
+                c.seed = seed;
+            }
+        }
+        if let Some(e) = self.encoding {
+            c.camera.encoding = e;
+        }
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Camera frames to simulate (30 per simulated second).
+    #[arg(long, default_value_t = 90)]
+    frames: u64,
+    /// Write frame_NNNNN.png, contact_sheet.png and truth.jsonl into this directory.
+    #[arg(long, value_name = "DIR")]
+    write_png: Option<PathBuf>,
     /// Print the resulting configuration as JSON and exit.
     #[arg(long)]
     print_config: bool,
@@ -39,33 +75,8 @@ pub struct Args {
     mark_hands: bool,
 }
 
-fn config(a: &Args) -> anyhow::Result<SceneConfig> {
-    let mut c = match &a.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
-        }
-        None => SceneConfig::new(a.scene.unwrap_or_default(), a.seed.unwrap_or(0)),
-    };
-    if a.config.is_some() {
-        if let Some(scene) = a.scene {
-            // Scene-specific defaults (e.g. the noise scene's camera) only come with a fresh config.
-            c.scene = scene;
-        }
-        if let Some(seed) = a.seed {
-            c.seed = seed;
-        }
-    }
-    if let Some(e) = a.encoding {
-        c.camera.encoding = e;
-    }
-    c.validate()?;
-    Ok(c)
-}
-
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let cfg = config(&a)?;
+    let cfg = a.scene.load()?;
     // Written, not printed: a closed pipe (`| head`) is an error, not a panic.
     let mut stdout = std::io::stdout().lock();
     if a.print_config {

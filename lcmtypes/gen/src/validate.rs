@@ -151,6 +151,9 @@ mod tests {
         .unwrap();
         assert!(s.get("a.x_t").is_some() && s.get("b.x_t").is_some());
         let y = s.get("b.y_t").unwrap();
-        assert_eq!(y.member("local").unwrap().ty, crate::TypeRef::Struct("b.x_t".into()));
+        assert_eq!(
+            y.member("local").unwrap().ty,
+            crate::TypeRef::Struct("b.x_t".into())
+        );
     }
 }

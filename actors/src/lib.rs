@@ -1,0 +1,8 @@
+//! selfother's actors: each decodes its inputs, calls pure library code, encodes its outputs.
+//!
+//! So far: [`sim`], the simulated TIAGo on a bus — a clock source that publishes
+//! `JOINT_STATE`, `CAMERA_RGB` and `SIM_TRUTH` and obeys `ARM_VELOCITY_CMD`, in real time,
+//! scaled time or lock-step.
+
+pub mod channels;
+pub mod sim;

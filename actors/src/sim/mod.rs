@@ -1,0 +1,292 @@
+//! The simulator on a bus: the clock source that replaces the ROS bridge.
+//!
+//! It publishes `JOINT_STATE` (50 Hz sim time, `header.seq` = the control tick k),
+//! `CAMERA_RGB` and `SIM_TRUTH` (30 Hz, `header.seq` = the frame number) and, once per sim
+//! second, `ACTOR_STATUS`; it obeys `ARM_VELOCITY_CMD`. Every `header.utime` is sim time.
+//!
+//! Clock modes ([`ClockMode`]): scaled (`speed` 1.0 is real time) applies the newest command
+//! before each physics tick; lock-step, after publishing joint state k, waits for the command
+//! whose `tick` is k, at most `timeout`: a command that does not come is counted as missing,
+//! reported (rate-limited) and the run goes on, the robot's dead-man timeout stopping the arm.
+//! Commands for an earlier tick are stale: counted and dropped. Bad commands (unknown
+//! joints, NaN) are counted and dropped; the previous command stays until the dead-man timeout.
+//!
+//! With `wave` set the arm follows the built-in wave and bus commands are only counted.
+
+pub mod clock;
+pub mod command;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::Instant;
+
+use bus::{Bus, BusError, BusExt, ChannelStats};
+use lcmtypes::selfother::{ActorStatus, ChannelCounters, Header, JointVelocityCmd};
+use sim::robot::CommandOutcome;
+use sim::scene::SceneError;
+use sim::{SceneConfig, Sim};
+
+pub use clock::{ClockMode, Pacer};
+
+use crate::channels::{ACTOR_STATUS, ARM_VELOCITY_CMD, CAMERA_RGB, JOINT_STATE, SIM_TRUTH};
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct SimNodeConfig {
+    pub scene: SceneConfig,
+    pub clock: ClockMode,
+    /// Stop after this much sim time, seconds (`None`: until stopped).
+    pub duration_s: Option<f64>,
+    /// Follow the built-in wave instead of bus commands.
+    pub wave: bool,
+}
+
+/// Why the node stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum SimNodeError {
+    #[error("cannot build the scene: {0}")]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Bus(#[from] BusError),
+}
+
+/// Counters of a run.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct SimNodeReport {
+    pub physics_ticks: u64,
+    pub joint_states: u64,
+    pub frames: u64,
+    pub commands_applied: u64,
+    /// Lock-step: control ticks whose command did not come in time.
+    pub commands_missing: u64,
+    /// Commands answering an earlier tick than the one awaited.
+    pub commands_stale: u64,
+    /// Commands dropped: unknown or repeated joints, non-finite values, wrong lengths.
+    pub commands_rejected: u64,
+    /// Command values clamped to a joint's velocity limit.
+    pub values_clamped: u64,
+    /// Commands that did not decode.
+    pub decode_errors: u64,
+}
+
+struct Node<'a> {
+    bus: &'a dyn Bus,
+    sim: Sim,
+    config: SimNodeConfig,
+    commands: Receiver<JointVelocityCmd>,
+    stats: Arc<ChannelStats>,
+    report: SimNodeReport,
+    control_tick: i64,
+    started: Instant,
+}
+
+/// Runs the simulator on `bus` until the configured duration has passed or `stop` is set.
+pub fn run(
+    bus: &dyn Bus,
+    config: SimNodeConfig,
+    stop: &AtomicBool,
+) -> Result<SimNodeReport, SimNodeError> {
+    let sim = Sim::new(config.scene.clone())?;
+    let stats = ChannelStats::new();
+    let (tx, commands) = mpsc::channel();
+    let _sub =
+        bus.subscribe_msg::<JointVelocityCmd, _>(ARM_VELOCITY_CMD, Arc::clone(&stats), move |m| {
+            let _ = tx.send(m.msg);
+        })?;
+    let mut node = Node {
+        bus,
+        sim,
+        config,
+        commands,
+        stats,
+        report: SimNodeReport::default(),
+        control_tick: -1,
+        started: Instant::now(),
+    };
+    node.run(stop)?;
+    Ok(node.finish())
+}
+
+impl Node<'_> {
+    fn header(&self, seq: i64) -> Header {
+        Header {
+            utime: self.sim.utime(),
+            seq,
+            source: "sim".into(),
+        }
+    }
+
+    fn run(&mut self, stop: &AtomicBool) -> Result<(), SimNodeError> {
+        let mut pacer = Pacer::new(self.config.clock);
+        let end = self.config.duration_s.unwrap_or(f64::INFINITY);
+        let status_every = self.sim.config().rates.physics_hz.round().max(1.0) as u64;
+        let mut due = self.sim.initial_tick();
+        loop {
+            if due.camera {
+                self.publish_frame()?;
+            }
+            if due.joint_state {
+                self.publish_joint_state()?;
+            }
+            if self.sim.tick() % status_every == 0 {
+                self.publish_status()?;
+            }
+            if stop.load(Ordering::Relaxed) || self.sim.time() >= end {
+                return Ok(());
+            }
+            self.apply_commands(due.joint_state);
+            pacer.wait_until(self.sim.time());
+            due = self.sim.step();
+            self.report.physics_ticks += 1;
+        }
+    }
+
+    fn publish_frame(&mut self) -> Result<(), BusError> {
+        let seq = self.sim.frames_rendered() as i64;
+        self.sim.render();
+        let header = self.header(seq);
+        self.bus
+            .publish_msg(CAMERA_RGB, &self.sim.image().to_lcm(header.clone()))?;
+        self.bus
+            .publish_msg(SIM_TRUTH, &self.sim.truth().to_lcm(header))?;
+        self.stats.published(CAMERA_RGB);
+        self.stats.published(SIM_TRUTH);
+        self.report.frames += 1;
+        Ok(())
+    }
+
+    fn publish_joint_state(&mut self) -> Result<(), BusError> {
+        self.control_tick += 1;
+        let header = self.header(self.control_tick);
+        let msg = self.sim.read_joints().to_lcm(header);
+        self.bus.publish_msg(JOINT_STATE, &msg)?;
+        self.stats.published(JOINT_STATE);
+        self.report.joint_states += 1;
+        Ok(())
+    }
+
+    /// Applies what commands have come (scaled clock), or waits for the one answering the
+    /// control tick just published (lock-step).
+    fn apply_commands(&mut self, just_published: bool) {
+        if self.config.wave {
+            self.sim.wave_command();
+            while self.commands.try_recv().is_ok() {}
+            return;
+        }
+        match self.config.clock {
+            ClockMode::Scaled { .. } => {
+                while let Ok(cmd) = self.commands.try_recv() {
+                    self.apply(&cmd);
+                }
+            }
+            ClockMode::LockStep { timeout } if just_published => self.await_command(timeout),
+            ClockMode::LockStep { .. } => {}
+        }
+    }
+
+    fn await_command(&mut self, timeout: std::time::Duration) {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.commands.recv_timeout(left) {
+                Ok(cmd) if cmd.tick == self.control_tick => {
+                    self.apply(&cmd);
+                    return;
+                }
+                Ok(_) => self.report.commands_stale += 1,
+                Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => {
+                    self.report.commands_missing += 1;
+                    let n = self.report.commands_missing;
+                    if n.is_power_of_two() {
+                        tracing::warn!(
+                            tick = self.control_tick,
+                            missing = n,
+                            "no ARM_VELOCITY_CMD for this tick within {timeout:?}; going on"
+                        );
+                    }
+                    return;
+                }
+            }
+        }
+    }
+
+    fn apply(&mut self, cmd: &JointVelocityCmd) {
+        let outcome = command::arm_velocities(cmd)
+            .map(|v| self.sim.command(&v))
+            .map_err(|e| e.to_string());
+        match outcome {
+            Ok(CommandOutcome::Applied { clamped }) => {
+                self.report.commands_applied += 1;
+                self.report.values_clamped += clamped as u64;
+            }
+            Ok(CommandOutcome::Rejected(why)) => self.reject(&format!("{why:?}")),
+            Err(why) => self.reject(&why),
+        }
+    }
+
+    fn reject(&mut self, why: &str) {
+        self.report.commands_rejected += 1;
+        if self.report.commands_rejected.is_power_of_two() {
+            tracing::warn!(
+                rejected = self.report.commands_rejected,
+                "dropped an ARM_VELOCITY_CMD: {why}"
+            );
+        }
+    }
+
+    fn publish_status(&mut self) -> Result<(), BusError> {
+        let channels: Vec<ChannelCounters> = self
+            .stats
+            .snapshot()
+            .into_iter()
+            .map(|(channel, c)| ChannelCounters {
+                channel,
+                received: c.received as i64,
+                published: c.published as i64,
+                decode_errors: c.decode_errors as i64,
+                dropped: 0,
+            })
+            .collect();
+        let sum = |f: fn(&ChannelCounters) -> i64| channels.iter().map(f).sum::<i64>();
+        let r = &self.report;
+        let degraded = r.commands_missing + r.commands_rejected > 0 || sum(|c| c.decode_errors) > 0;
+        let status = ActorStatus {
+            header: self.header(self.sim.tick() as i64),
+            actor: "sim".into(),
+            host: String::new(),
+            pid: std::process::id() as i32,
+            state: if degraded {
+                ActorStatus::STATE_DEGRADED
+            } else {
+                ActorStatus::STATE_RUNNING
+            },
+            last_input_utime: self.sim.utime(),
+            messages_in: sum(|c| c.received),
+            messages_out: sum(|c| c.published),
+            decode_errors: sum(|c| c.decode_errors),
+            num_channels: channels.len() as i32,
+            channels,
+            detail: format!(
+                "scene {} seed {}; commands applied {} missing {} stale {} rejected {}; \
+                 {:.1} s of sim time in {:.1} s",
+                self.sim.config().scene.name(),
+                self.sim.config().seed,
+                r.commands_applied,
+                r.commands_missing,
+                r.commands_stale,
+                r.commands_rejected,
+                self.sim.time(),
+                self.started.elapsed().as_secs_f64(),
+            ),
+        };
+        self.bus.publish_msg(ACTOR_STATUS, &status)?;
+        self.stats.published(ACTOR_STATUS);
+        Ok(())
+    }
+
+    fn finish(mut self) -> SimNodeReport {
+        self.report.decode_errors = self.stats.counters(ARM_VELOCITY_CMD).decode_errors;
+        self.report
+    }
+}

@@ -1,0 +1,188 @@
+//! The simulator on a bus: rates, lock-step, commands, missing commands, bad commands,
+//! determinism. Everything runs on a private in-process bus.
+
+use std::sync::atomic::AtomicBool;
+use std::sync::mpsc::Receiver;
+use std::sync::Arc;
+use std::time::Duration;
+
+use actors::channels::{ARM_VELOCITY_CMD, CAMERA_RGB, JOINT_STATE, SIM_TRUTH};
+use actors::sim::command::arm_command;
+use actors::sim::{run, ClockMode, SimNodeConfig, SimNodeReport};
+use bus::conformance::collect;
+use bus::{BusExt, ChannelStats, InprocBus, Subscription};
+use lcmtypes::selfother::{Header, Image, JointState, SimTruth};
+use lcmtypes::Message;
+use sim::{SceneConfig, SceneKind};
+
+const LOCKSTEP: ClockMode = ClockMode::LockStep {
+    timeout: Duration::from_secs(10),
+};
+
+fn config(scene: SceneKind, clock: ClockMode, duration_s: f64, wave: bool) -> SimNodeConfig {
+    SimNodeConfig {
+        scene: SceneConfig::new(scene, 3),
+        clock,
+        duration_s: Some(duration_s),
+        wave,
+    }
+}
+
+/// Answers every JOINT_STATE with the command `velocity(tick)` for its tick.
+fn controller(bus: &Arc<InprocBus>, velocity: fn(i64) -> [f64; 7]) -> Subscription {
+    let out = Arc::clone(bus);
+    bus.subscribe_msg::<JointState, _>(JOINT_STATE, ChannelStats::new(), move |m| {
+        let tick = m.msg.header.seq;
+        let header = Header {
+            utime: m.msg.header.utime,
+            seq: tick,
+            source: "test".into(),
+        };
+        out.publish_msg(ARM_VELOCITY_CMD, &arm_command(header, tick, velocity(tick)))
+            .unwrap();
+    })
+    .unwrap()
+}
+
+/// Everything published on `rx` until `n` messages of `channel` have arrived.
+fn drain(rx: &Receiver<(String, Vec<u8>)>, channel: &str, n: u64) -> Vec<(String, Vec<u8>)> {
+    let mut all = Vec::new();
+    let mut seen = 0;
+    while seen < n {
+        let m = rx.recv_timeout(Duration::from_secs(30)).expect("a message");
+        seen += u64::from(m.0 == channel);
+        all.push(m);
+    }
+    all
+}
+
+fn run_on(bus: &Arc<InprocBus>, config: SimNodeConfig) -> SimNodeReport {
+    run(&**bus, config, &AtomicBool::new(false)).unwrap()
+}
+
+#[test]
+fn lock_step_publishes_at_the_rates_and_obeys_commands() {
+    let bus = InprocBus::new("inproc");
+    let _ctl = controller(&bus, |_| [0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let (_all, rx) = collect(&*bus, ".*");
+    let report = run_on(&bus, config(SceneKind::Mirror, LOCKSTEP, 2.0, false));
+    // Ticks at 0, 20 ms, … 2 s; frames at 0, 33 ms, … 2 s.
+    assert_eq!(report.joint_states, 101);
+    assert_eq!(report.frames, 61);
+    assert_eq!(report.physics_ticks, 300);
+    // Every tick but the last was answered (the run ends after publishing it).
+    assert_eq!(report.commands_applied, 100);
+    assert_eq!((report.commands_missing, report.commands_stale), (0, 0));
+    let msgs = drain(&rx, JOINT_STATE, 101);
+    let states: Vec<JointState> = msgs
+        .iter()
+        .filter(|m| m.0 == JOINT_STATE)
+        .map(|m| JointState::decode(&m.1).unwrap())
+        .collect();
+    for (k, s) in states.iter().enumerate() {
+        assert_eq!(s.header.seq, k as i64);
+        assert_eq!(s.header.utime, k as i64 * 20_000, "sim time in the header");
+        assert_eq!(s.name[0], "arm_1_joint");
+    }
+    // 0.2 rad/s on arm_1 for 2 s (the encoders are noisy: a loose bound).
+    let moved = states[100].position[0] - states[0].position[0];
+    assert!((moved - 0.4).abs() < 0.02, "arm_1 moved {moved}");
+    let frames: Vec<Image> = msgs
+        .iter()
+        .filter(|m| m.0 == CAMERA_RGB)
+        .map(|m| Image::decode(&m.1).unwrap())
+        .collect();
+    assert!(!frames.is_empty());
+    assert_eq!(
+        (frames[0].width, frames[0].height, frames[0].data.len()),
+        (640, 480, 921_600)
+    );
+    let truth: Vec<SimTruth> = msgs
+        .iter()
+        .filter(|m| m.0 == SIM_TRUTH)
+        .map(|m| SimTruth::decode(&m.1).unwrap())
+        .collect();
+    assert_eq!(truth[0].scene, "mirror");
+    assert!(truth[0].mirror_present);
+}
+
+#[test]
+fn missing_commands_are_counted_and_the_run_goes_on() {
+    let bus = InprocBus::new("inproc");
+    let clock = ClockMode::LockStep {
+        timeout: Duration::from_millis(2),
+    };
+    let report = run_on(&bus, config(SceneKind::Static, clock, 0.2, false));
+    assert_eq!(report.joint_states, 11);
+    assert_eq!(report.commands_missing, 10);
+    assert_eq!(report.commands_applied, 0);
+}
+
+#[test]
+fn absurd_commands_are_rejected_or_clamped_and_counted() {
+    let bus = InprocBus::new("inproc");
+    let _ctl = controller(&bus, |tick| match tick % 3 {
+        0 => [f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        1 => [1e9, -1e9, 0.0, 0.0, 0.0, 0.0, 0.0],
+        _ => [0.1; 7],
+    });
+    let (_js, rx) = collect(&*bus, JOINT_STATE);
+    let report = run_on(&bus, config(SceneKind::Static, LOCKSTEP, 0.5, false));
+    assert_eq!(report.joint_states, 26);
+    assert_eq!(report.commands_rejected, 9, "ticks 0, 3, … 24 sent NaN");
+    assert_eq!(report.commands_applied, 16);
+    assert_eq!(
+        report.values_clamped,
+        2 * 8,
+        "ticks 1, 4, … 22 sent ±1e9 twice"
+    );
+    let states: Vec<JointState> = drain(&rx, JOINT_STATE, 26)
+        .iter()
+        .map(|m| JointState::decode(&m.1).unwrap())
+        .collect();
+    for s in &states {
+        for (i, q) in s.position.iter().take(7).enumerate() {
+            let j = &sim::kinematics::ARM[i];
+            assert!(q.is_finite());
+            assert!(
+                *q >= j.lower - 0.01 && *q <= j.upper + 0.01,
+                "{} at {q}",
+                j.name
+            );
+        }
+    }
+}
+
+fn published(seed: u64) -> Vec<(String, Vec<u8>)> {
+    let bus = InprocBus::new("inproc");
+    let _ctl = controller(&bus, |tick| [0.05 * ((tick % 7) as f64 - 3.0); 7]);
+    let (_s, rx) = collect(&*bus, "JOINT_STATE|CAMERA_RGB|SIM_TRUTH");
+    let mut c = config(SceneKind::Mirror, LOCKSTEP, 0.4, false);
+    c.scene.seed = seed;
+    let report = run_on(&bus, c);
+    drain(&rx, JOINT_STATE, report.joint_states)
+}
+
+#[test]
+fn the_same_seed_publishes_the_same_bytes() {
+    let a = published(5);
+    assert_eq!(a, published(5));
+    assert_ne!(a, published(6));
+}
+
+#[test]
+fn scaled_time_with_the_built_in_wave() {
+    let bus = InprocBus::new("inproc");
+    let (_s, rx) = collect(&*bus, CAMERA_RGB);
+    let report = run_on(
+        &bus,
+        config(
+            SceneKind::Robot,
+            ClockMode::Scaled { speed: 20.0 },
+            0.5,
+            true,
+        ),
+    );
+    assert_eq!((report.frames, report.joint_states), (16, 26));
+    assert_eq!(drain(&rx, CAMERA_RGB, 16).len(), 16);
+}
