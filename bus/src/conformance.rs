@@ -31,6 +31,92 @@ pub fn collect(bus: &dyn Bus, pattern: &str) -> (Subscription, Receiver<(String,
     (sub, rx)
 }
 
+/// Subscribes to `pattern` with [`Bus::subscribe_bytes`] and forwards a copy of every
+/// (channel, payload) to the returned receiver.
+pub fn collect_bytes(bus: &dyn Bus, pattern: &str) -> (Subscription, Receiver<(String, Vec<u8>)>) {
+    let (tx, rx) = mpsc::channel();
+    let sub = bus
+        .subscribe_bytes(
+            pattern,
+            Box::new(move |channel: &Arc<str>, data: &[u8]| {
+                let _ = tx.send((channel.to_string(), data.to_vec()));
+            }),
+        )
+        .expect("subscribing");
+    (sub, rx)
+}
+
+/// Borrowing subscriptions ([`Bus::subscribe_bytes`]) see exactly the bytes published — empty,
+/// small, fragment-sized and a 921,600-byte frame — alongside an owning one on the same
+/// channel, and dropping one stops delivery to it.
+///
+/// Where the transport may lose a datagram (udpm; its URL needs `recv_buf_size=4194304`)
+/// the frame is published again until one arrives whole.
+pub fn subscribe_bytes_sees_what_was_published(
+    publisher: &dyn Bus,
+    subscriber: &dyn Bus,
+    prefix: &str,
+) {
+    let channel = format!("{prefix}BYTES");
+    // Borrowing, owning, borrowing: every mix of the two on one message.
+    let (first, first_rx) = collect_bytes(subscriber, &channel);
+    let (_owned, owned_rx) = collect(subscriber, &channel);
+    let (_second, second_rx) = collect_bytes(subscriber, &channel);
+    let all = [&first_rx, &owned_rx, &second_rx];
+    let next = |rx: &Receiver<(String, Vec<u8>)>, what: &str| {
+        let (c, data) = rx
+            .recv_timeout(WAIT)
+            .unwrap_or_else(|e| panic!("{what} never arrived: {e}"));
+        assert_eq!(c, channel, "{what}");
+        data
+    };
+
+    let fragment: Vec<u8> = (0..70_000u32).map(|i| (i % 253) as u8).collect();
+    for payload in [&b""[..], b"x", b"hello bytes", &fragment] {
+        publisher.publish(&channel, payload).expect("publishing");
+        for rx in all {
+            assert!(
+                next(rx, "a small payload") == payload,
+                "a payload of {} bytes arrived changed",
+                payload.len()
+            );
+        }
+    }
+
+    // frame(k)[0] == k, so a late copy of an earlier attempt is recognized.
+    let frame =
+        |attempt: u8| -> Vec<u8> { (0..921_600u32).map(|i| (i % 251) as u8 ^ attempt).collect() };
+    let arrived = (0..10u8).find_map(|attempt| {
+        publisher
+            .publish(&channel, &frame(attempt))
+            .expect("publishing");
+        first_rx.recv_timeout(Duration::from_secs(3)).ok()
+    });
+    let (c, data) = arrived.expect("no 921,600-byte frame arrived in 10 attempts");
+    assert_eq!(c, channel);
+    assert_eq!(data.len(), 921_600);
+    assert!(data == frame(data[0]), "the frame arrived changed");
+    for rx in [&owned_rx, &second_rx] {
+        // The same message reached every subscription of the bus.
+        assert!(next(rx, "the frame") == data, "the frame arrived changed");
+    }
+
+    drop(first);
+    publisher.publish(&channel, b"after").expect("publishing");
+    for rx in [&owned_rx, &second_rx] {
+        // Skipping late copies of lost frame attempts.
+        while next(rx, "the last message") != b"after" {}
+    }
+    // The dropped handler got nothing more, and the bus freed it (with its sender).
+    while let Ok((_, data)) = first_rx.recv_timeout(WAIT) {
+        assert_eq!(data.len(), 921_600, "a message after the drop");
+    }
+    assert_eq!(
+        first_rx.recv_timeout(WAIT),
+        Err(RecvTimeoutError::Disconnected)
+    );
+}
+
 /// Messages of many sizes arrive intact and in publish order.
 pub fn delivers_in_order(publisher: &dyn Bus, subscriber: &dyn Bus, prefix: &str) {
     let channel = format!("{prefix}ORDER");

@@ -136,6 +136,7 @@ mod tests {
         conformance::patterns_match_whole_names(&*bus, &*bus, "");
         conformance::dropping_the_subscription_stops_delivery(&*bus, &*bus, "");
         conformance::typed_garbage_is_counted(&*bus, &*bus, "");
+        conformance::subscribe_bytes_sees_what_was_published(&*bus, &*bus, "");
     }
 
     #[test]

@@ -45,6 +45,12 @@ pub struct Received {
 /// (an actix `do_send`, a channel send) rather than doing it there.
 pub type Handler = Box<dyn FnMut(&Received) + Send + 'static>;
 
+/// A subscriber's callback that borrows the payload (channel, bytes) instead of receiving an
+/// owned [`Received`]: a backend that holds the bytes in its own buffer (LCM) hands them over
+/// without copying. The slice is valid only during the call; copy what must outlive it. It
+/// runs on the bus's delivery thread, like a [`Handler`].
+pub type BytesHandler = Box<dyn FnMut(&Arc<str>, &[u8]) + Send + 'static>;
+
 /// A bus: publish bytes, subscribe to channels. Shared between threads as `Arc<dyn Bus>`.
 pub trait Bus: Send + Sync {
     /// Publishes `data` on `channel`.
@@ -54,6 +60,20 @@ pub trait Bus: Send + Sync {
     /// matched against the whole channel name). Delivery stops when the returned
     /// [`Subscription`] is dropped.
     fn subscribe(&self, pattern: &str, handler: Handler) -> Result<Subscription, BusError>;
+
+    /// Like [`Bus::subscribe`], but `handler` borrows each payload, which saves a backend
+    /// that receives into its own buffer a copy per message (decoders need only a slice).
+    /// The default goes through [`Bus::subscribe`].
+    fn subscribe_bytes(
+        &self,
+        pattern: &str,
+        mut handler: BytesHandler,
+    ) -> Result<Subscription, BusError> {
+        self.subscribe(
+            pattern,
+            Box::new(move |r: &Received| handler(&r.channel, &r.data)),
+        )
+    }
 
     /// The URL this bus was opened from.
     fn url(&self) -> &str;

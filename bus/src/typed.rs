@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 
 use lcmtypes::{DecodeError, Message};
 
-use crate::{Bus, BusError, Received, Subscription};
+use crate::{Bus, BusError, Subscription};
 
 /// A decoded message and the channel it came on.
 #[derive(Debug, Clone)]
@@ -122,7 +122,9 @@ pub trait BusExt: Bus {
     }
 
     /// Decodes every message on channels matching `pattern` as `M` and calls `handler` with
-    /// it; messages that do not decode are counted in `stats` and dropped.
+    /// it; messages that do not decode are counted in `stats` and dropped. Decoding reads
+    /// the payload where the bus holds it ([`Bus::subscribe_bytes`]), so the only copy is
+    /// into the message.
     fn subscribe_msg<M, F>(
         &self,
         pattern: &str,
@@ -133,18 +135,20 @@ pub trait BusExt: Bus {
         M: Message + Send + 'static,
         F: FnMut(TypedReceived<M>) + Send + 'static,
     {
-        self.subscribe(
+        self.subscribe_bytes(
             pattern,
-            Box::new(move |r: &Received| match M::decode(&r.data) {
-                Ok(msg) => {
-                    stats.received(&r.channel);
-                    handler(TypedReceived {
-                        channel: Arc::clone(&r.channel),
-                        msg,
-                    });
-                }
-                Err(e) => stats.decode_error(&r.channel, e),
-            }),
+            Box::new(
+                move |channel: &Arc<str>, data: &[u8]| match M::decode(data) {
+                    Ok(msg) => {
+                        stats.received(channel);
+                        handler(TypedReceived {
+                            channel: Arc::clone(channel),
+                            msg,
+                        });
+                    }
+                    Err(e) => stats.decode_error(channel, e),
+                },
+            ),
         )
     }
 }

@@ -30,13 +30,15 @@ fn unlimited(url: &str) -> LcmBus {
 
 #[test]
 fn udpm_conforms() {
-    let url = udpm(7761);
+    // The receive buffer holds a whole 921,600-byte frame (subscribe_bytes's check).
+    let url = format!("{}&recv_buf_size=4194304", udpm(7761));
     let (a, b) = (unlimited(&url), unlimited(&url));
     assert_eq!(a.url(), url);
     conformance::delivers_in_order(&a, &b, "LF1_");
     conformance::patterns_match_whole_names(&a, &b, "LF1_");
     conformance::dropping_the_subscription_stops_delivery(&a, &b, "LF1_");
     conformance::typed_garbage_is_counted(&a, &b, "LF1_");
+    conformance::subscribe_bytes_sees_what_was_published(&a, &b, "LF1_");
 }
 
 #[test]
@@ -46,6 +48,7 @@ fn memq_conforms() {
     conformance::patterns_match_whole_names(&bus, &bus, "");
     conformance::dropping_the_subscription_stops_delivery(&bus, &bus, "");
     conformance::typed_garbage_is_counted(&bus, &bus, "");
+    conformance::subscribe_bytes_sees_what_was_published(&bus, &bus, "");
 }
 
 #[test]
@@ -164,7 +167,7 @@ fn memq_round_trip_and_handlers_may_publish() {
 }
 
 #[test]
-fn memq_a_panicking_handler_is_counted_and_keeps_its_subscription() {
+fn memq_panicking_handlers_are_counted_and_keep_their_subscriptions() {
     let bus = LcmBus::open("memq://").unwrap();
     let (tx, rx) = mpsc::channel();
     let _s = bus
@@ -178,10 +181,23 @@ fn memq_a_panicking_handler_is_counted_and_keeps_its_subscription() {
             }),
         )
         .unwrap();
+    let (tx, borrowed) = mpsc::channel();
+    let _b = bus
+        .subscribe_bytes(
+            "P",
+            Box::new(move |_: &Arc<str>, data: &[u8]| {
+                if data == b"boom" {
+                    panic!("borrowing handler panics on purpose");
+                }
+                let _ = tx.send(data.to_vec());
+            }),
+        )
+        .unwrap();
     bus.publish("P", b"boom").unwrap();
     bus.publish("P", b"after").unwrap();
     assert_eq!(rx.recv_timeout(WAIT).unwrap(), b"after");
-    assert_eq!(bus.handler_panics(), 1);
+    assert_eq!(borrowed.recv_timeout(WAIT).unwrap(), b"after");
+    assert_eq!(bus.handler_panics(), 2);
 }
 
 #[test]

@@ -86,7 +86,9 @@ pub enum DecodeErrorKind {
     #[error("array length {length} needs at least {needed} bytes, only {available} left")]
     OversizedLength {
         length: i64,
-        needed: u128,
+        /// The fewest bytes the elements encode to (saturating at `u64::MAX`); 0 for
+        /// elements that can encode to nothing.
+        needed: u64,
         available: usize,
     },
     #[error("string length {0} is not positive")]
@@ -147,11 +149,13 @@ impl<'a> Reader<'a> {
     /// See [`Reader::array_len`].
     pub const MAX_EMPTY_ELEMENTS: usize = 65_536;
 
+    #[inline]
     pub fn new(buf: &'a [u8]) -> Self {
         Self { buf, pos: 0 }
     }
 
     /// Bytes not yet read.
+    #[inline]
     pub fn remaining(&self) -> usize {
         self.buf.len() - self.pos
     }
@@ -175,6 +179,7 @@ impl<'a> Reader<'a> {
         Ok(self.take(N)?.try_into().expect("take returned N bytes"))
     }
 
+    #[inline]
     pub fn u64(&mut self) -> Result<u64, DecodeErrorKind> {
         Ok(u64::from_be_bytes(self.array()?))
     }
@@ -187,11 +192,13 @@ impl<'a> Reader<'a> {
         if length < 0 {
             return Err(DecodeErrorKind::NegativeLength(length));
         }
-        let needed = length as u128 * min_elem as u128;
+        // Saturating: a product past u64::MAX is more than any buffer holds either way.
+        let needed = (length as u64).saturating_mul(min_elem as u64);
+        let remaining = self.remaining() as u64;
         let too_many = if min_elem == 0 {
-            length as u128 > self.remaining() as u128 + Self::MAX_EMPTY_ELEMENTS as u128
+            length as u64 > remaining.saturating_add(Self::MAX_EMPTY_ELEMENTS as u64)
         } else {
-            needed > self.remaining() as u128
+            needed > remaining
         };
         if too_many {
             return Err(DecodeErrorKind::OversizedLength {
@@ -414,5 +421,39 @@ impl TypeInfo {
                 }
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn array_len_reports_what_the_elements_need_saturating() {
+        let r = Reader::new(&[0; 10]);
+        assert_eq!(r.array_len(2, 5), Ok(2));
+        assert_eq!(
+            r.array_len(3, 4),
+            Err(DecodeErrorKind::OversizedLength {
+                length: 3,
+                needed: 12,
+                available: 10
+            })
+        );
+        assert_eq!(
+            r.array_len(i64::MAX, 8),
+            Err(DecodeErrorKind::OversizedLength {
+                length: i64::MAX,
+                needed: u64::MAX,
+                available: 10
+            })
+        );
+        assert_eq!(r.array_len(-1, 1), Err(DecodeErrorKind::NegativeLength(-1)));
+        let empty_elements = 10 + Reader::MAX_EMPTY_ELEMENTS;
+        assert_eq!(r.array_len(empty_elements as i64, 0), Ok(empty_elements));
+        assert!(matches!(
+            r.array_len(empty_elements as i64 + 1, 0),
+            Err(DecodeErrorKind::OversizedLength { needed: 0, .. })
+        ));
     }
 }

@@ -1,10 +1,13 @@
 //! What runs on an [`super::LcmBus`]'s handle thread when liblcm dispatches a message: the C
 //! callback, and the per-subscription state it reaches through liblcm's `userdata`.
 //!
-//! The payload is copied once into an `Arc<[u8]>` per message, however many subscriptions
-//! match it, and channel names are interned per handle thread, so a message costs one
-//! allocation. Nothing unwinds into liblcm: a panicking handler is caught, counted, logged
-//! (the 1st, 2nd, 4th … time) and its subscription keeps going.
+//! A [`BytesHandler`] (what [`crate::BusExt::subscribe_msg`] and actors use) borrows the
+//! payload straight from liblcm's receive buffer: no copy. A [`Handler`] gets an owned
+//! [`Received`]: the payload is copied once into an `Arc<[u8]>` per message, however many
+//! such subscriptions match it, and only if one does. Channel names are interned per handle
+//! thread, so a message costs at most one allocation. Nothing unwinds into liblcm: a
+//! panicking handler is caught, counted, logged (the 1st, 2nd, 4th … time) and its
+//! subscription keeps going.
 
 use std::cell::RefCell;
 use std::collections::HashSet;
@@ -14,7 +17,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use super::ffi::lcm_recv_buf_t;
-use crate::{Handler, Received};
+use crate::{BytesHandler, Handler, Received};
 
 /// How many distinct channel names a handle thread remembers before starting over.
 const MAX_INTERNED_CHANNELS: usize = 1024;
@@ -26,19 +29,59 @@ pub(super) struct DispatchStats {
     pub(super) handler_panics: AtomicU64,
 }
 
+/// A subscriber's callback, as [`crate::Bus::subscribe`] or [`crate::Bus::subscribe_bytes`]
+/// took it.
+pub(super) enum AnyHandler {
+    /// Gets an owned [`Received`] (the payload copied, once per message).
+    Owned(Handler),
+    /// Borrows the payload from liblcm's receive buffer.
+    Bytes(BytesHandler),
+}
+
+impl AnyHandler {
+    /// Calls the handler with the message liblcm is dispatching, catching a panic. Returns
+    /// the channel name (for reporting) and whether the handler returned normally.
+    ///
+    /// # Safety
+    /// `rbuf` and `channel` are what liblcm passed to the running callback.
+    unsafe fn call(
+        &mut self,
+        rbuf: *const lcm_recv_buf_t,
+        channel: *const c_char,
+    ) -> (Arc<str>, bool) {
+        // The cache is borrowed only while a message is built, never while a handler runs.
+        match self {
+            Self::Owned(handler) => {
+                // SAFETY: the caller's contract.
+                let msg = CACHE.with(|c| unsafe { c.borrow_mut().received(rbuf, channel) });
+                let ok = catch_unwind(AssertUnwindSafe(|| handler(&msg))).is_ok();
+                (msg.channel, ok)
+            }
+            Self::Bytes(handler) => {
+                // SAFETY: the caller's contract.
+                let name = CACHE.with(|c| unsafe { c.borrow_mut().channel(rbuf, channel) });
+                // SAFETY: the caller's contract; the slice does not outlive this call.
+                let data = unsafe { payload(rbuf) };
+                let ok = catch_unwind(AssertUnwindSafe(|| handler(&name, data))).is_ok();
+                (name, ok)
+            }
+        }
+    }
+}
+
 /// One subscription as liblcm's callback sees it (its `userdata`).
 pub(super) struct SubCell {
     /// Cleared when the [`crate::Subscription`] is dropped; the handler is not called after.
     active: AtomicBool,
     /// Locked by the handle thread around each call, and by a dropping thread while it
     /// clears `active`, so that no call starts or is still running once the drop returns.
-    handler: Mutex<Handler>,
+    handler: Mutex<AnyHandler>,
     pattern: Box<str>,
     stats: Arc<DispatchStats>,
 }
 
 impl SubCell {
-    pub(super) fn new(pattern: &str, handler: Handler, stats: Arc<DispatchStats>) -> Self {
+    pub(super) fn new(pattern: &str, handler: AnyHandler, stats: Arc<DispatchStats>) -> Self {
         Self {
             active: AtomicBool::new(true),
             handler: Mutex::new(handler),
@@ -60,6 +103,32 @@ impl SubCell {
     }
 }
 
+/// The payload of a receive buffer.
+///
+/// # Safety
+/// `rbuf` is what liblcm passed to the running callback; the slice must not be used after
+/// the callback returns.
+unsafe fn payload<'a>(rbuf: *const lcm_recv_buf_t) -> &'a [u8] {
+    // SAFETY: liblcm passes a receive buffer whose `data` holds `data_size` bytes, alive for
+    // the duration of the callback (`data` may be null when `data_size` is 0).
+    unsafe {
+        let rbuf = &*rbuf;
+        if rbuf.data.is_null() || rbuf.data_size == 0 {
+            &[]
+        } else {
+            std::slice::from_raw_parts(rbuf.data.cast::<u8>(), rbuf.data_size as usize)
+        }
+    }
+}
+
+/// The message being dispatched, as far as handlers have needed it.
+struct Current {
+    rbuf: *const lcm_recv_buf_t,
+    channel: Arc<str>,
+    /// The owned copy of the payload, made for the first [`Handler`] that wants one.
+    data: Option<Arc<[u8]>>,
+}
+
 /// The message being dispatched and the interned channel names of one handle thread.
 #[derive(Default)]
 struct DispatchCache {
@@ -67,8 +136,7 @@ struct DispatchCache {
     /// receive buffer reused at the same address is never mistaken for the previous message.
     /// (liblcm's udpm self test dispatches on the subscribing thread; that gets no cache.)
     enabled: bool,
-    /// The receive buffer of the message being dispatched, and what was made of it.
-    current: Option<(*const lcm_recv_buf_t, Received)>,
+    current: Option<Current>,
     channels: HashSet<Arc<str>>,
 }
 
@@ -77,39 +145,47 @@ thread_local! {
 }
 
 impl DispatchCache {
-    /// The [`Received`] for `rbuf` on `channel`, built once per dispatched message.
+    /// The channel name of the message in `rbuf`, looked up once per dispatched message.
+    ///
+    /// # Safety
+    /// `rbuf` and `channel` are what liblcm passed to the running callback.
+    unsafe fn channel(&mut self, rbuf: *const lcm_recv_buf_t, channel: *const c_char) -> Arc<str> {
+        if let Some(current) = &self.current {
+            if current.rbuf == rbuf {
+                return Arc::clone(&current.channel);
+            }
+        }
+        // SAFETY: liblcm passes a valid NUL-terminated channel, alive during the callback.
+        let name = unsafe { CStr::from_ptr(channel) }.to_bytes();
+        if !self.enabled {
+            return String::from_utf8_lossy(name).into();
+        }
+        let name = self.intern(name);
+        self.current = Some(Current {
+            rbuf,
+            channel: Arc::clone(&name),
+            data: None,
+        });
+        name
+    }
+
+    /// The [`Received`] for `rbuf` on `channel`, its payload copied once per dispatched
+    /// message.
     ///
     /// # Safety
     /// `rbuf` and `channel` are what liblcm passed to the running callback.
     unsafe fn received(&mut self, rbuf: *const lcm_recv_buf_t, channel: *const c_char) -> Received {
-        if let Some((ptr, msg)) = &self.current {
-            if *ptr == rbuf {
-                return msg.clone();
+        // SAFETY: the caller's contract.
+        let channel = unsafe { self.channel(rbuf, channel) };
+        // SAFETY: the caller's contract; the bytes are copied before the callback returns.
+        let copy = || Arc::from(unsafe { payload(rbuf) });
+        let data = match &mut self.current {
+            Some(current) if current.rbuf == rbuf => {
+                Arc::clone(current.data.get_or_insert_with(copy))
             }
-        }
-        // SAFETY: liblcm passes a valid NUL-terminated channel and a receive buffer whose
-        // `data` holds `data_size` bytes, both alive for the duration of the callback.
-        let (name, data) = unsafe {
-            let rbuf = &*rbuf;
-            let data: &[u8] = if rbuf.data.is_null() || rbuf.data_size == 0 {
-                &[]
-            } else {
-                std::slice::from_raw_parts(rbuf.data.cast::<u8>(), rbuf.data_size as usize)
-            };
-            (CStr::from_ptr(channel).to_bytes(), data)
+            _ => copy(),
         };
-        if !self.enabled {
-            return Received {
-                channel: String::from_utf8_lossy(name).into(),
-                data: Arc::from(data),
-            };
-        }
-        let msg = Received {
-            channel: self.intern(name),
-            data: Arc::from(data),
-        };
-        self.current = Some((rbuf, msg.clone()));
-        msg
+        Received { channel, data }
     }
 
     fn intern(&mut self, name: &[u8]) -> Arc<str> {
@@ -155,18 +231,18 @@ pub(super) unsafe extern "C" fn on_message(
         if !cell.active.load(Ordering::Acquire) {
             return;
         }
-        // SAFETY: `rbuf` and `channel` come straight from liblcm.
-        let msg = CACHE.with(|c| unsafe { c.borrow_mut().received(rbuf, channel) });
         let mut handler = cell.handler.lock().unwrap_or_else(PoisonError::into_inner);
         if !cell.active.load(Ordering::Acquire) {
             return; // dropped while we waited for the lock
         }
-        if catch_unwind(AssertUnwindSafe(|| handler(&msg))).is_err() {
+        // SAFETY: `rbuf` and `channel` come straight from liblcm.
+        let (channel, ok) = unsafe { handler.call(rbuf, channel) };
+        if !ok {
             let n = cell.stats.handler_panics.fetch_add(1, Ordering::Relaxed) + 1;
             if n.is_power_of_two() {
                 tracing::error!(
                     pattern = &*cell.pattern,
-                    channel = &*msg.channel,
+                    channel = &*channel,
                     count = n,
                     "an LCM subscription handler panicked; the message was dropped and the \
                      subscription continues"

@@ -10,6 +10,10 @@
 //! two dispatches, because liblcm mishandles an unsubscribe during a dispatch (see [`ffi`]).
 //! Dropping the bus stops its thread (within one 50 ms wait) and destroys the `lcm_t`.
 //!
+//! A [`Bus::subscribe_bytes`] handler borrows each payload from liblcm's receive buffer (no
+//! copy; typed subscriptions and actors use it); a [`Bus::subscribe`] handler gets a
+//! [`crate::Received`] whose payload is copied once per message, shared by all of them.
+//!
 //! Patterns are regular expressions matched against the whole channel name: the bus checks
 //! them with the `regex` crate (as the in-process bus does) and hands them to liblcm as
 //! `(PATTERN)`, which liblcm anchors as `^(PATTERN)$` and matches with GLib's PCRE engine.
@@ -34,9 +38,9 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard, OnceLock, PoisonError, Weak};
 use std::thread::{self, JoinHandle, ThreadId};
 use std::time::Duration;
 
-use self::dispatch::{DispatchStats, SubCell};
+use self::dispatch::{AnyHandler, DispatchStats, SubCell};
 use self::ffi::{Lcm, SubHandle, MAX_CHANNEL_LEN, MAX_MESSAGE_SIZE};
-use crate::{Bus, BusError, BusUrl, ChannelPattern, Handler, Scheme, Subscription};
+use crate::{Bus, BusError, BusUrl, BytesHandler, ChannelPattern, Handler, Scheme, Subscription};
 
 /// How long one `lcm_handle_timeout` waits; bounds how late the thread notices a stop or an
 /// unsubscribe to carry out.
@@ -358,6 +362,26 @@ impl Bus for LcmBus {
     }
 
     fn subscribe(&self, pattern: &str, handler: Handler) -> Result<Subscription, BusError> {
+        self.subscribe_any(pattern, AnyHandler::Owned(handler))
+    }
+
+    fn subscribe_bytes(
+        &self,
+        pattern: &str,
+        handler: BytesHandler,
+    ) -> Result<Subscription, BusError> {
+        self.subscribe_any(pattern, AnyHandler::Bytes(handler))
+    }
+
+    fn url(&self) -> &str {
+        &self.shared.url
+    }
+}
+
+impl LcmBus {
+    /// [`Bus::subscribe`] and [`Bus::subscribe_bytes`]: checks the pattern, registers the
+    /// handler with liblcm and starts receiving.
+    fn subscribe_any(&self, pattern: &str, handler: AnyHandler) -> Result<Subscription, BusError> {
         let shared = &self.shared;
         let bad = |reason: String| BusError::BadPattern {
             pattern: pattern.to_owned(),
@@ -419,10 +443,6 @@ impl Bus for LcmBus {
                 }
             }
         }))
-    }
-
-    fn url(&self) -> &str {
-        &self.shared.url
     }
 }
 

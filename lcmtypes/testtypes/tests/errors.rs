@@ -223,7 +223,7 @@ fn huge_lengths_are_rejected_without_allocating() {
         e.kind,
         DecodeErrorKind::OversizedLength {
             length: i32::MAX as i64,
-            needed: i32::MAX as u128 * 5,
+            needed: i32::MAX as u64 * 5,
             available: 0
         }
     );

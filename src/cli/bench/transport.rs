@@ -183,11 +183,11 @@ pub fn latency(url: &str, size: usize, count: u64, warmup: u64) -> anyhow::Resul
     let shared = Shared::new(LatState::default());
     let sub = {
         let shared = Arc::clone(&shared);
-        bus.subscribe(
+        bus.subscribe_bytes(
             LAT_CHANNEL,
-            Box::new(move |r: &bus::Received| {
+            Box::new(move |_: &Arc<str>, data: &[u8]| {
                 let t = epoch.elapsed().as_nanos() as u64;
-                if let Some((got_tag, seq, sent)) = header(&r.data) {
+                if let Some((got_tag, seq, sent)) = header(data) {
                     if got_tag == tag {
                         shared.arrived(seq, t.saturating_sub(sent));
                     }
@@ -259,11 +259,11 @@ pub fn throughput(url: &str, size: usize, count: u64, window: u64) -> anyhow::Re
     let shared = Shared::new(TputState::default());
     let sub = {
         let shared = Arc::clone(&shared);
-        bus.subscribe(
+        bus.subscribe_bytes(
             TPUT_CHANNEL,
-            Box::new(move |r: &bus::Received| {
+            Box::new(move |_: &Arc<str>, data: &[u8]| {
                 let t = epoch.elapsed().as_nanos() as u64;
-                let Some((got_tag, seq, _)) = header(&r.data) else {
+                let Some((got_tag, seq, _)) = header(data) else {
                     return;
                 };
                 if got_tag != tag {

@@ -116,9 +116,9 @@ fn check_error(info: &TypeInfo, e: &DecodeError, data: &[u8]) -> Result<(), Stri
         } => {
             // Elements that encode to nothing have `needed == 0` and a bounded allowance.
             let too_many = if needed == 0 {
-                length as u128 > available as u128 + Reader::MAX_EMPTY_ELEMENTS as u128
+                length as u64 > available as u64 + Reader::MAX_EMPTY_ELEMENTS as u64
             } else {
-                needed > available as u128
+                needed > available as u64
             };
             if length < 0 || !too_many || available + 8 > data.len() {
                 return bad("OversizedLength that fits");
