@@ -69,6 +69,6 @@ fn run_sim(a: SimArgs) -> anyhow::Result<()> {
         config.clock
     );
     let report = actors::sim::run(&*bus, config, &stop)?;
-    eprintln!("sim: {report:?}");
+    eprintln!("sim: {report}");
     Ok(())
 }

@@ -70,6 +70,25 @@ pub struct SimNodeReport {
     pub decode_errors: u64,
 }
 
+impl std::fmt::Display for SimNodeReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} physics ticks, {} joint states, {} frames; commands applied {}, missing {}, \
+             stale {}, rejected {}, values clamped {}, decode errors {}",
+            self.physics_ticks,
+            self.joint_states,
+            self.frames,
+            self.commands_applied,
+            self.commands_missing,
+            self.commands_stale,
+            self.commands_rejected,
+            self.values_clamped,
+            self.decode_errors
+        )
+    }
+}
+
 struct Node<'a> {
     bus: &'a dyn Bus,
     sim: Sim,
