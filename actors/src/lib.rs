@@ -5,4 +5,5 @@
 //! scaled time or lock-step.
 
 pub mod channels;
+pub mod perception;
 pub mod sim;
