@@ -299,11 +299,13 @@ impl {rt}::Message for {name} {{
     const FINGERPRINT: u64 = {fingerprint:#018x};
     const MIN_BODY_SIZE: usize = {min};
 
+    #[inline]
     #[allow(unused_variables)]
     fn encode_body(&self, out: &mut ::std::vec::Vec<u8>) -> ::core::result::Result<(), {rt}::EncodeError> {{
 {encode}        Ok(())
     }}
 
+    #[inline]
     #[allow(unused_variables, non_snake_case)]
     fn decode_body({unused_r}r: &mut {rt}::Reader<'_>) -> ::core::result::Result<Self, {rt}::DecodeError> {{
 {decode}        Ok(Self {{
