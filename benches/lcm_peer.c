@@ -247,6 +247,69 @@ static selfother_image_t make_image(void)
     return img;
 }
 
+/* One ping: stamp message `seq` with the send time and publish it. */
+typedef void (*publish_fn)(void *ctx, long seq);
+
+/* Publishes warmup + count pings one at a time, each after the previous arrived (or timed out),
+ * then prints the latencies of the last `count` and how many were lost. */
+static void latency_loop(shared_t *s, long count, long warmup, publish_fn publish, void *ctx)
+{
+    int64_t *lat = malloc(sizeof(int64_t) * (size_t)(count > 0 ? count : 1));
+    if (!lat)
+        die("out of memory");
+    long n = 0, lost = 0;
+    for (long i = 0; i < warmup + count; i++) {
+        publish(ctx, i);
+        int64_t deadline = now_ns() + LAT_TIMEOUT_NS;
+        pthread_mutex_lock(&s->mu);
+        int ok = 1;
+        while (s->last_seq != i && ok)
+            ok = wait_until(s, deadline);
+        int64_t l = s->last_latency_ns;
+        pthread_mutex_unlock(&s->mu);
+        if (!ok) {
+            if (i >= warmup)
+                lost++;
+        } else if (i >= warmup) {
+            lat[n++] = l;
+        }
+    }
+    printf("latency_ns");
+    for (long i = 0; i < n; i++)
+        printf(" %lld", (long long)lat[i]);
+    printf("\nlost %ld\n", lost);
+    free(lat);
+}
+
+typedef struct {
+    lcm_t *lcm;
+    uint8_t *buf;
+    unsigned int size;
+} raw_ping_t;
+
+static void raw_publish(void *ctx, long seq)
+{
+    raw_ping_t *p = ctx;
+    put_u64(p->buf + 8, (uint64_t)seq);
+    put_u64(p->buf + 16, (uint64_t)now_ns());
+    if (lcm_publish(p->lcm, LAT_CHANNEL, p->buf, p->size) != 0)
+        die("lcm_publish failed");
+}
+
+typedef struct {
+    lcm_t *lcm;
+    selfother_image_t *img;
+} typed_ping_t;
+
+static void typed_publish(void *ctx, long seq)
+{
+    typed_ping_t *p = ctx;
+    p->img->header.seq = seq;
+    p->img->header.utime = now_ns();
+    if (selfother_image_t_publish(p->lcm, TYPED_CHANNEL, p->img) != 0)
+        die("selfother_image_t_publish failed");
+}
+
 static int run_latency(const char *url, long size, long count, long warmup)
 {
     uint64_t tag = ((uint64_t)getpid() << 32) ^ (uint64_t)size ^ 0x4c41540000000000ULL;
@@ -258,39 +321,12 @@ static int run_latency(const char *url, long size, long count, long warmup)
         die("lcm_subscribe failed");
     pthread_t th;
     start(&s, &th);
-    uint8_t *buf = payload(size, tag);
-    int64_t *lat = malloc(sizeof(int64_t) * (size_t)(count > 0 ? count : 1));
-    if (!lat)
-        die("out of memory");
-    long n = 0, lost = 0;
-    for (long i = 0; i < warmup + count; i++) {
-        put_u64(buf + 8, (uint64_t)i);
-        put_u64(buf + 16, (uint64_t)now_ns());
-        if (lcm_publish(lcm, LAT_CHANNEL, buf, (unsigned int)size) != 0)
-            die("lcm_publish failed");
-        int64_t deadline = now_ns() + LAT_TIMEOUT_NS;
-        pthread_mutex_lock(&s.mu);
-        int ok = 1;
-        while (s.last_seq != i && ok)
-            ok = wait_until(&s, deadline);
-        int64_t l = s.last_latency_ns;
-        pthread_mutex_unlock(&s.mu);
-        if (!ok) {
-            if (i >= warmup)
-                lost++;
-        } else if (i >= warmup) {
-            lat[n++] = l;
-        }
-    }
+    raw_ping_t ping = {lcm, payload(size, tag), (unsigned int)size};
+    latency_loop(&s, count, warmup, raw_publish, &ping);
     finish(&s, th);
     lcm_unsubscribe(lcm, sub);
     lcm_destroy(lcm);
-    printf("latency_ns");
-    for (long i = 0; i < n; i++)
-        printf(" %lld", (long long)lat[i]);
-    printf("\nlost %ld\n", lost);
-    free(lat);
-    free(buf);
+    free(ping.buf);
     return 0;
 }
 
@@ -331,37 +367,11 @@ static int run_typed_latency(const char *url, long count, long warmup)
     start(&s, &th);
     selfother_image_t img = make_image();
     img.header.source = typed_source;
-    int64_t *lat = malloc(sizeof(int64_t) * (size_t)(count > 0 ? count : 1));
-    if (!lat)
-        die("out of memory");
-    long n = 0, lost = 0;
-    for (long i = 0; i < warmup + count; i++) {
-        img.header.seq = i;
-        img.header.utime = now_ns();
-        if (selfother_image_t_publish(lcm, TYPED_CHANNEL, &img) != 0)
-            die("selfother_image_t_publish failed");
-        int64_t deadline = now_ns() + LAT_TIMEOUT_NS;
-        pthread_mutex_lock(&s.mu);
-        int ok = 1;
-        while (s.last_seq != i && ok)
-            ok = wait_until(&s, deadline);
-        int64_t l = s.last_latency_ns;
-        pthread_mutex_unlock(&s.mu);
-        if (!ok) {
-            if (i >= warmup)
-                lost++;
-        } else if (i >= warmup) {
-            lat[n++] = l;
-        }
-    }
+    typed_ping_t ping = {lcm, &img};
+    latency_loop(&s, count, warmup, typed_publish, &ping);
     finish(&s, th);
     selfother_image_t_unsubscribe(lcm, sub);
     lcm_destroy(lcm);
-    printf("latency_ns");
-    for (long i = 0; i < n; i++)
-        printf(" %lld", (long long)lat[i]);
-    printf("\nlost %ld\n", lost);
-    free(lat);
     free(img.data);
     return 0;
 }
