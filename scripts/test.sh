@@ -34,5 +34,8 @@ echo "== cargo clippy (all features)"
 cargo clippy --workspace --all-targets --all-features -- -D warnings
 echo "== cargo build (default features: no system package needed)"
 cargo build --workspace --all-targets
+echo "== without the lcm feature: LCM URLs are refused with the rebuild sentence"
+cargo test -p selfother-bus --lib
+cargo test -p selfother --test launch
 echo "== cargo test (all features)"
 cargo test --workspace --all-features

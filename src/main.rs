@@ -1,6 +1,7 @@
 //! `selfother`: robot self/other distinction (Lanillos, Pagès & Cheng, ECAI 2020).
 
 mod cli;
+mod launch;
 
 use clap::{Parser, Subcommand};
 
@@ -24,6 +25,8 @@ enum Command {
     LogInfo(cli::log_info::Args),
     /// The simulated TIAGo without a bus: the arm waves; writes frames, a contact sheet, truth.
     Sim(cli::sim::Args),
+    /// Start a launch file's nodes as supervised processes.
+    Launch(cli::launch::Args),
     /// Run one actor as this process, on a bus.
     #[command(subcommand)]
     Actor(cli::actor::Actor),
@@ -42,6 +45,7 @@ fn main() -> std::process::ExitCode {
         Command::Record(a) => cli::record::run(a),
         Command::Replay(a) => cli::replay::run(a),
         Command::LogInfo(a) => cli::log_info::run(a),
+        Command::Launch(a) => cli::launch::run(a),
         Command::Actor(a) => cli::actor::run(a),
         Command::Bench(b) => cli::bench::run(b),
         Command::Sim(a) => cli::sim::run(a),

@@ -115,18 +115,32 @@ impl std::fmt::Debug for Subscription {
     }
 }
 
-/// Opens the bus a URL names. See the crate documentation for the schemes.
-pub fn open(url: &str) -> Result<Arc<dyn Bus>, BusError> {
+/// Checks that `url` names a bus this binary can open (without opening it): a known scheme,
+/// and its backend built in.
+pub fn check_url(url: &str) -> Result<BusUrl, BusError> {
     let parsed = BusUrl::parse(url)?;
     match parsed.scheme {
-        Scheme::Inproc => Ok(InprocBus::named(&parsed.rest)),
-        Scheme::Udpm | Scheme::Memq | Scheme::File => open_lcm(&parsed),
+        Scheme::Inproc => Ok(parsed),
+        Scheme::Udpm | Scheme::Memq | Scheme::File if cfg!(feature = "lcm") => Ok(parsed),
+        Scheme::Udpm | Scheme::Memq | Scheme::File => Err(BusError::NotBuilt {
+            url: url.to_owned(),
+            feature: "lcm",
+        }),
         Scheme::Zenoh => Err(BusError::Unsupported {
             url: url.to_owned(),
             reason: "the Zenoh backend is not part of this build yet (it is planned: \
                      zenoh URLs are reserved for it)"
                 .to_owned(),
         }),
+    }
+}
+
+/// Opens the bus a URL names. See the crate documentation for the schemes.
+pub fn open(url: &str) -> Result<Arc<dyn Bus>, BusError> {
+    let parsed = check_url(url)?;
+    match parsed.scheme {
+        Scheme::Inproc => Ok(InprocBus::named(&parsed.rest)),
+        _ => open_lcm(&parsed),
     }
 }
 
@@ -137,8 +151,28 @@ fn open_lcm(url: &BusUrl) -> Result<Arc<dyn Bus>, BusError> {
 
 #[cfg(not(feature = "lcm"))]
 fn open_lcm(url: &BusUrl) -> Result<Arc<dyn Bus>, BusError> {
-    Err(BusError::NotBuilt {
-        url: url.original.clone(),
-        feature: "lcm",
-    })
+    unreachable!("check_url refuses {} without the lcm feature", url.original)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn check_url_knows_what_this_build_has() {
+        assert!(check_url("inproc://x").is_ok());
+        let e = check_url("zenoh").unwrap_err().to_string();
+        assert!(e.contains("not supported"), "{e}");
+        let udpm = check_url("udpm://239.255.76.67:7667?ttl=0");
+        if cfg!(feature = "lcm") {
+            assert!(udpm.is_ok());
+        } else {
+            let e = udpm.unwrap_err().to_string();
+            assert_eq!(
+                e,
+                "bus URL 'udpm://239.255.76.67:7667?ttl=0' needs the 'lcm' backend, but this \
+                 binary was built without it (rebuild with `--features lcm`)"
+            );
+        }
+    }
 }

@@ -1,0 +1,222 @@
+//! Launch files (`launch/*.toml`): which nodes to start, on which bus and host, with which
+//! arguments and environment, whether to restart them and whether the run needs them.
+//!
+//! ```toml
+//! bus = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+//! stop_timeout_ms = 3000              # SIGINT, then SIGKILL after this long
+//!
+//! [[node]]
+//! name = "sim"
+//! run = ["actor", "sim", "--scene", "mirror"]   # a selfother command; `--bus BUS` is added
+//! host = "robot"                      # only with `--host robot`
+//! respawn = true                      # restart after a failure, with backoff
+//! required = true                     # when it ends for good, stop everything
+//! env = { SELFOTHER_LOG = "debug" }
+//!
+//! [[node]]
+//! name = "logger"
+//! exec = ["lcm-logger", "--lcm-url=udpm://239.255.76.67:7667?ttl=0", "run.lcm"]  # any program
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Deserialize;
+
+/// A parsed launch file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaunchFile {
+    /// The bus every `run` node is given as `--bus`.
+    pub bus: String,
+    /// How long stopping waits after SIGINT before SIGKILL, ms.
+    #[serde(default = "default_stop_timeout_ms")]
+    pub stop_timeout_ms: u64,
+    /// First restart delay, ms; it doubles with every failure in a row, up to `max_backoff_ms`.
+    #[serde(default = "default_backoff_ms")]
+    pub backoff_ms: u64,
+    #[serde(default = "default_max_backoff_ms")]
+    pub max_backoff_ms: u64,
+    #[serde(default, rename = "node")]
+    pub nodes: Vec<Node>,
+}
+
+/// One process to supervise.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Node {
+    pub name: String,
+    /// A selfother command line (`["actor", "sim", …]`); the launcher adds `--bus BUS`.
+    pub run: Option<Vec<String>>,
+    /// Any other program and its arguments.
+    pub exec: Option<Vec<String>>,
+    /// Start only under `--host HOST`; without a host, only when no `--host` is given.
+    pub host: Option<String>,
+    /// Restart after a failure (non-zero exit or a signal).
+    #[serde(default)]
+    pub respawn: bool,
+    /// When this node ends and is not restarted, stop every node.
+    #[serde(default)]
+    pub required: bool,
+    #[serde(default)]
+    pub env: BTreeMap<String, String>,
+}
+
+fn default_stop_timeout_ms() -> u64 {
+    3000
+}
+fn default_backoff_ms() -> u64 {
+    500
+}
+fn default_max_backoff_ms() -> u64 {
+    10_000
+}
+
+/// What is wrong with a launch file.
+#[derive(Debug, thiserror::Error)]
+pub enum LaunchFileError {
+    #[error("cannot read {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: {source}")]
+    Parse {
+        path: String,
+        source: Box<toml::de::Error>,
+    },
+    #[error("{path}: node '{node}': {reason}")]
+    Node {
+        path: String,
+        node: String,
+        reason: String,
+    },
+    #[error("{path}: {source}")]
+    Bus {
+        path: String,
+        source: bus::BusError,
+    },
+}
+
+/// What a node runs: the program and its arguments.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CommandLine {
+    pub program: String,
+    pub args: Vec<String>,
+}
+
+impl LaunchFile {
+    /// Reads and checks `path`: known fields only, unique node names, exactly one of `run` and
+    /// `exec` per node, and a bus this binary can open.
+    pub fn load(path: &Path) -> Result<Self, LaunchFileError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| LaunchFileError::Read {
+            path: shown.clone(),
+            source,
+        })?;
+        Self::parse(&shown, &text)
+    }
+
+    /// Parses and checks launch-file text; `path` names it in errors.
+    pub fn parse(path: &str, text: &str) -> Result<Self, LaunchFileError> {
+        let file: LaunchFile = toml::from_str(text).map_err(|e| LaunchFileError::Parse {
+            path: path.to_owned(),
+            source: Box::new(e),
+        })?;
+        bus::check_url(&file.bus).map_err(|source| LaunchFileError::Bus {
+            path: path.to_owned(),
+            source,
+        })?;
+        let bad = |node: &Node, reason: &str| LaunchFileError::Node {
+            path: path.to_owned(),
+            node: node.name.clone(),
+            reason: reason.to_owned(),
+        };
+        for (i, node) in file.nodes.iter().enumerate() {
+            if node.name.is_empty() || file.nodes[..i].iter().any(|n| n.name == node.name) {
+                return Err(bad(node, "node names must be unique and not empty"));
+            }
+            match (&node.run, &node.exec) {
+                (Some(run), None) if !run.is_empty() => {}
+                (None, Some(exec)) if !exec.is_empty() => {}
+                _ => return Err(bad(node, "give exactly one of `run` and `exec`, not empty")),
+            }
+        }
+        Ok(file)
+    }
+
+    /// The nodes to start under `host` (`None`: no `--host` given).
+    pub fn nodes_for(&self, host: Option<&str>) -> Vec<&Node> {
+        self.nodes
+            .iter()
+            .filter(|n| n.host.as_deref() == host)
+            .collect()
+    }
+}
+
+impl Node {
+    /// The command line, `selfother` being `exe`.
+    pub fn command_line(&self, exe: &str, bus: &str) -> CommandLine {
+        match (&self.run, &self.exec) {
+            (Some(run), _) => CommandLine {
+                program: exe.to_owned(),
+                args: run
+                    .iter()
+                    .cloned()
+                    .chain(["--bus".to_owned(), bus.to_owned()])
+                    .collect(),
+            },
+            (None, Some(exec)) => CommandLine {
+                program: exec[0].clone(),
+                args: exec[1..].to_vec(),
+            },
+            (None, None) => unreachable!("checked by LaunchFile::parse"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const OK: &str = r#"
+        bus = "inproc"
+        [[node]]
+        name = "sim"
+        run = ["actor", "sim", "--scene", "mirror"]
+        host = "robot"
+        respawn = true
+        required = true
+        env = { A = "1" }
+        [[node]]
+        name = "echo"
+        exec = ["echo", "hi"]
+    "#;
+
+    #[test]
+    fn parses_and_filters_by_host() {
+        let f = LaunchFile::parse("t.toml", OK).unwrap();
+        assert_eq!(f.stop_timeout_ms, 3000);
+        assert_eq!(f.nodes.len(), 2);
+        assert_eq!(f.nodes_for(Some("robot"))[0].name, "sim");
+        assert_eq!(f.nodes_for(None)[0].name, "echo");
+        assert!(f.nodes_for(Some("other")).is_empty());
+        let c = f.nodes[0].command_line("/bin/selfother", "inproc");
+        assert_eq!(c.program, "/bin/selfother");
+        assert_eq!(c.args, ["actor", "sim", "--scene", "mirror", "--bus", "inproc"]);
+        let e = f.nodes[1].command_line("/bin/selfother", "inproc");
+        assert_eq!((e.program.as_str(), e.args.as_slice()), ("echo", &["hi".to_owned()][..]));
+    }
+
+    #[test]
+    fn errors_name_the_file_and_the_problem() {
+        let e = |t: &str| LaunchFile::parse("bad.toml", t).unwrap_err().to_string();
+        assert!(e("bus = \"inproc\"\nfoo = 1").contains("unknown field `foo`"));
+        let both = "bus = \"inproc\"\n[[node]]\nname = \"a\"\nrun = [\"x\"]\nexec = [\"y\"]";
+        assert!(e(both).contains("node 'a': give exactly one"), "{}", e(both));
+        let twice = "bus = \"inproc\"\n[[node]]\nname = \"a\"\nrun = [\"x\"]\n[[node]]\nname = \"a\"\nrun = [\"x\"]";
+        assert!(e(twice).contains("unique"));
+        assert!(e("bus = \"tcp://x\"").contains("bad bus URL"));
+        assert!(e("bus = \"zenoh\"").contains("not supported"));
+    }
+}

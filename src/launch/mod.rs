@@ -1,0 +1,7 @@
+//! `selfother launch`: supervised processes from a launch file.
+
+pub mod file;
+pub mod supervisor;
+
+pub use file::LaunchFile;
+pub use supervisor::{supervise, Outcome};
