@@ -5,5 +5,7 @@
 //! scaled time or lock-step.
 
 pub mod channels;
+pub mod evidence;
+pub mod inference;
 pub mod perception;
 pub mod sim;

@@ -1,0 +1,143 @@
+//! Parameters of the evidence accumulation (paper Sec. 2.3.4, Alg. 1 lines 25-29) and of the
+//! learning state machine (Alg. 1 lines 30-38), with documented defaults. Image quantities
+//! are in normalised units (pixels / 640 horizontally, / 480 vertically).
+
+use serde::{Deserialize, Serialize};
+
+use super::EvidenceError;
+
+/// Where p_norm is computed (see the module doc of [`super::accumulator`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NormSpace {
+    /// p_norm = (L − LOGMIN)/(LOGMAX − LOGMIN): LOGMIN/LOGMAX are log-evidence bounds.
+    Log,
+    /// p_norm = (exp(L) − LOGMIN)/(LOGMAX − LOGMIN), the paper's formula taken literally:
+    /// LOGMIN/LOGMAX are likelihood (density) bounds.
+    Linear,
+}
+
+/// Every parameter of [`super::Evidence`] and [`super::Learning`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvidenceConfig {
+    /// Sigma_v of L_i (isotropic), normalised units², when the observation does not carry the
+    /// model's own variance. Default 0.0025 (a standard deviation of 0.05, 32 px across).
+    pub sigma_v: f64,
+    /// Floor on any Sigma_v used in L_i, so a collapsed MDN kernel cannot make L_i explode.
+    /// Default 1e-4 (a standard deviation of 6 px).
+    pub sigma_v_floor: f64,
+    /// p(cont) is clamped to at least this before ln p(cont) (ln 0 = −∞). Default 1e-6.
+    pub p_cont_floor: f64,
+    /// Time constant of the leaky accumulation of L, s. Default 1.
+    pub tau: f64,
+    /// How p_norm reads LOGMIN/LOGMAX. Default `log`.
+    pub norm_space: NormSpace,
+    /// LOGMIN (Alg. 1 line 28). Default 0: in log space, a mean log-evidence of 0 is a
+    /// visual error of about 2.9 sigma per axis at the default Sigma_v.
+    pub log_min: f64,
+    /// LOGMAX (Alg. 1 line 28). Default 4: about the log-density of a perfect prediction at
+    /// the default Sigma_v (−ln(2π · 0.0025) ≈ 4.15), less a little ln p(cont).
+    pub log_max: f64,
+    /// K, the smoothing ("Kalman") gain of p_self per visual sample. Default 0.05.
+    pub k: f64,
+    /// p_self at or above this, held for `hold` seconds, decides "self". Default 0.8.
+    pub self_threshold: f64,
+    /// p_self at or below this, held for `hold` seconds, decides "other". Default 0.2.
+    pub other_threshold: f64,
+    /// Minimum time a threshold must be held, s. Default 2.
+    pub hold: f64,
+    /// A visual error |e_v| above this is an outlier and starts learning (Alg. 1 line 30).
+    /// Default 0.1 (64 px across). Without a model every visual sample is an outlier.
+    pub outlier_bound: f64,
+    /// delta: a sample is contingent when p(cont) > delta (Alg. 1 line 32). Default 0.5.
+    pub delta: f64,
+    /// N_s: collect this many contingent samples, then train (Alg. 1 line 31). Default 200.
+    pub n_samples: usize,
+    /// Or stop collecting after this long, s (paper Sec. 3.1). Default 20.
+    pub collect_timeout: f64,
+    /// Fewer contingent samples than this count as "no contingent samples" (outcome 1): an MDN
+    /// with 4 kernels cannot be fitted to a handful. Default 20.
+    pub min_samples: usize,
+    /// After training, the visual error is watched this long, s, before evidence accumulates.
+    /// Default 2.
+    pub eval_time: f64,
+    /// Outcome 2 when the training fit error, or the mean |e_v| over `eval_time`, exceeds
+    /// this. Default 0.05 (32 px across).
+    pub error_bound: f64,
+}
+
+impl Default for EvidenceConfig {
+    fn default() -> Self {
+        Self {
+            sigma_v: 0.0025,
+            sigma_v_floor: 1e-4,
+            p_cont_floor: 1e-6,
+            tau: 1.0,
+            norm_space: NormSpace::Log,
+            log_min: 0.0,
+            log_max: 4.0,
+            k: 0.05,
+            self_threshold: 0.8,
+            other_threshold: 0.2,
+            hold: 2.0,
+            outlier_bound: 0.1,
+            delta: 0.5,
+            n_samples: 200,
+            collect_timeout: 20.0,
+            min_samples: 20,
+            eval_time: 2.0,
+            error_bound: 0.05,
+        }
+    }
+}
+
+impl EvidenceConfig {
+    /// Checks ranges: variances, tau, bounds positive; LOGMIN < LOGMAX; 0 < K ≤ 1;
+    /// 0 ≤ other_threshold < self_threshold ≤ 1; 0 ≤ delta < 1; N_s ≥ 1.
+    pub fn validate(&self) -> Result<(), EvidenceError> {
+        let bad = |field: &'static str| Err(EvidenceError::Config { field });
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        for (field, v) in [
+            ("sigma_v", self.sigma_v),
+            ("sigma_v_floor", self.sigma_v_floor),
+            ("p_cont_floor", self.p_cont_floor),
+            ("tau", self.tau),
+            ("outlier_bound", self.outlier_bound),
+            ("collect_timeout", self.collect_timeout),
+            ("error_bound", self.error_bound),
+        ] {
+            if !pos(v) {
+                return bad(field);
+            }
+        }
+        for (field, v) in [("hold", self.hold), ("eval_time", self.eval_time)] {
+            if !nonneg(v) {
+                return bad(field);
+            }
+        }
+        if !(self.log_min.is_finite() && self.log_max.is_finite() && self.log_min < self.log_max) {
+            return bad("log_min");
+        }
+        if !(pos(self.k) && self.k <= 1.0) {
+            return bad("k");
+        }
+        if !(nonneg(self.other_threshold)
+            && self.other_threshold < self.self_threshold
+            && self.self_threshold <= 1.0)
+        {
+            return bad("self_threshold");
+        }
+        if !(nonneg(self.delta) && self.delta < 1.0) {
+            return bad("delta");
+        }
+        if self.n_samples == 0 {
+            return bad("n_samples");
+        }
+        if self.p_cont_floor >= 1.0 {
+            return bad("p_cont_floor");
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,318 @@
+//! The learning state machine (paper Alg. 1 lines 30-38 and Sec. 2.2; DESIGN.md, "Learning
+//! trigger"), with the evidence of Sec. 2.3.4 inside it.
+//!
+//! ```text
+//! Observing --outlier--> Collecting --N_s samples or timeout--> Training --trained(q)-->
+//!   Evaluating --eval_time, error small--> Accumulating --p_self held--> Decided
+//! ```
+//!
+//! - **Observing**: a visual sample with no model yet, or with |e_v| > outlier_bound, is an
+//!   outlier and starts collecting.
+//! - **Collecting**: a sample (s_p, s_v) is kept when p(cont) > delta, until N_s samples or
+//!   `collect_timeout` s. Fewer than `min_samples` → **outcome 1**: other, nothing contingent
+//!   to learn from. Otherwise the machine emits [`Request::Train`] with the samples.
+//! - **Training**: the caller trains the forward model (an external event) and reports
+//!   [`Learning::trained`] with the fit error. A fit error above `error_bound` → **outcome 2**.
+//! - **Evaluating**: for `eval_time` s the live |e_v| is averaged; above `error_bound` (or no
+//!   visual sample at all) → **outcome 2**: a model was learnt but does not predict what is seen.
+//! - **Accumulating**: the evidence (L, p_norm, p_self) accumulates from a fresh start; p_self
+//!   held above the self threshold → **outcome 3**: self; held below the other threshold →
+//!   other. Outliers here are surprises that lower p_self; they do not restart learning.
+//!
+//! Time is the observations' `utime` (µs); the trial starts at the first observation, and the
+//! time to decision is measured from there.
+
+use serde::{Deserialize, Serialize};
+
+use super::accumulator::{Evidence, EvidenceSample};
+use super::config::EvidenceConfig;
+use super::verdict::{Decider, Verdict};
+use super::EvidenceError;
+
+/// One training sample: Qx (joints, Alg. 1 line 33: s_p) and Qy (s_v).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    pub joints: [f64; 7],
+    pub s_v: [f64; 2],
+}
+
+/// What the machine sees at one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// Time stamp, µs.
+    pub utime: i64,
+    /// s_p: joint encoders (or the belief mu), rad.
+    pub s_p: [f64; 7],
+    /// s_v, if something moves in the image.
+    pub s_v: Option<[f64; 2]>,
+    /// e_v = s_v − g(mu), if there is a forward model and an s_v.
+    pub e_v: Option<[f64; 2]>,
+    /// The forward model's variance at mu (otherwise the configured Sigma_v is used).
+    pub variance: Option<f64>,
+    /// p(cont) from the contingency classifier.
+    pub p_cont: f64,
+}
+
+/// The machine's phase.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Phase {
+    Observing,
+    Collecting,
+    Training,
+    Evaluating,
+    Accumulating,
+    Decided,
+}
+
+/// Why the verdict is what it is (the paper's three outcomes, Sec. 2.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Reason {
+    /// Outcome 1: no (or too few) contingent samples to learn from.
+    NoContingentSamples,
+    /// Outcome 2: a model was trained but its error stays high.
+    ModelErrorHigh,
+    /// Outcome 3: the model predicts well and p_self was held above the self threshold.
+    EvidenceHigh,
+    /// The model predicted, but p_self was held below the other threshold.
+    EvidenceLow,
+}
+
+/// The decision and when it came.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Decision {
+    pub verdict: Verdict,
+    pub reason: Reason,
+    /// When it was decided, µs.
+    pub utime: i64,
+    /// Seconds from the first observation to the decision.
+    pub time_to_decision: f64,
+}
+
+/// What the caller must do.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Request {
+    /// Train the forward model on these samples, then call [`Learning::trained`].
+    Train(Vec<Sample>),
+}
+
+/// The state as `SELF_EVIDENCE` reports it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Status {
+    pub phase: Phase,
+    /// The latest evidence update, once accumulating.
+    pub last: Option<EvidenceSample>,
+    pub p_self: f64,
+    /// Contingent samples collected so far in this collection.
+    pub samples: usize,
+    pub decision: Option<Decision>,
+}
+
+/// The learning state machine with its evidence.
+#[derive(Debug, Clone)]
+pub struct Learning {
+    cfg: EvidenceConfig,
+    phase: Phase,
+    start: Option<i64>,
+    phase_start: i64,
+    samples: Vec<Sample>,
+    eval_sum: f64,
+    eval_n: usize,
+    evidence: Evidence,
+    decider: Decider,
+    last: Option<EvidenceSample>,
+    last_utime: Option<i64>,
+    decision: Option<Decision>,
+}
+
+fn secs(us: i64) -> f64 {
+    us as f64 * 1e-6
+}
+
+fn norm(e: &[f64; 2]) -> f64 {
+    e[0].hypot(e[1])
+}
+
+impl Learning {
+    /// A machine in `Observing`, no model yet.
+    pub fn new(cfg: EvidenceConfig) -> Result<Self, EvidenceError> {
+        cfg.validate()?;
+        let decider = Decider::new(cfg.self_threshold, cfg.other_threshold, cfg.hold);
+        Ok(Self {
+            evidence: Evidence::new(cfg.clone()),
+            decider,
+            cfg,
+            phase: Phase::Observing,
+            start: None,
+            phase_start: 0,
+            samples: Vec::new(),
+            eval_sum: 0.0,
+            eval_n: 0,
+            last: None,
+            last_utime: None,
+            decision: None,
+        })
+    }
+
+    /// The current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The decision, once made.
+    pub fn decision(&self) -> Option<Decision> {
+        self.decision
+    }
+
+    /// A snapshot for reporting.
+    pub fn status(&self) -> Status {
+        Status {
+            phase: self.phase,
+            last: self.last,
+            p_self: self.evidence.p_self(),
+            samples: self.samples.len(),
+            decision: self.decision,
+        }
+    }
+
+    fn enter(&mut self, phase: Phase, utime: i64) {
+        self.phase = phase;
+        self.phase_start = utime;
+    }
+
+    fn decide(&mut self, verdict: Verdict, reason: Reason, utime: i64) {
+        let start = self.start.unwrap_or(utime);
+        self.decision = Some(Decision {
+            verdict,
+            reason,
+            utime,
+            time_to_decision: secs(utime - start),
+        });
+        self.enter(Phase::Decided, utime);
+    }
+
+    fn check(o: &Observation) -> Result<(), EvidenceError> {
+        let bad = |field| Err(EvidenceError::NonFinite { field });
+        if !o.s_p.iter().all(|v| v.is_finite()) {
+            return bad("s_p");
+        }
+        if o.s_v.is_some_and(|v| !v.iter().all(|x| x.is_finite())) {
+            return bad("s_v");
+        }
+        if o.e_v.is_some_and(|v| !v.iter().all(|x| x.is_finite())) {
+            return bad("e_v");
+        }
+        if o.variance.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
+            return bad("variance");
+        }
+        if !(o.p_cont.is_finite() && (0.0..=1.0).contains(&o.p_cont)) {
+            return bad("p_cont");
+        }
+        Ok(())
+    }
+
+    /// Feeds one observation. Returns a request when the caller must train. Bad input (NaN,
+    /// p_cont outside [0, 1], time going backwards) is an error and changes nothing.
+    pub fn tick(&mut self, o: &Observation) -> Result<Option<Request>, EvidenceError> {
+        Self::check(o)?;
+        if let Some(prev) = self.last_utime {
+            if o.utime < prev {
+                return Err(EvidenceError::TimeWentBackwards {
+                    previous: prev,
+                    utime: o.utime,
+                });
+            }
+        }
+        self.last_utime = Some(o.utime);
+        self.start.get_or_insert(o.utime);
+        // Time in the current phase (meaningful in Collecting and Evaluating).
+        let elapsed = secs(o.utime - self.phase_start);
+        match self.phase {
+            Phase::Observing => {
+                let outlier =
+                    o.s_v.is_some() && o.e_v.map_or(true, |e| norm(&e) > self.cfg.outlier_bound);
+                if outlier {
+                    self.samples.clear();
+                    self.enter(Phase::Collecting, o.utime);
+                    return Ok(self.collect(o, 0.0));
+                }
+                Ok(None)
+            }
+            Phase::Collecting => Ok(self.collect(o, elapsed)),
+            Phase::Training | Phase::Decided => Ok(None),
+            Phase::Evaluating => {
+                if let Some(e) = o.e_v {
+                    self.eval_sum += norm(&e);
+                    self.eval_n += 1;
+                }
+                if elapsed >= self.cfg.eval_time {
+                    let mean = if self.eval_n == 0 {
+                        f64::INFINITY
+                    } else {
+                        self.eval_sum / self.eval_n as f64
+                    };
+                    if mean > self.cfg.error_bound {
+                        self.decide(Verdict::Other, Reason::ModelErrorHigh, o.utime);
+                    } else {
+                        self.evidence = Evidence::new(self.cfg.clone());
+                        self.enter(Phase::Accumulating, o.utime);
+                    }
+                }
+                Ok(None)
+            }
+            Phase::Accumulating => {
+                if let Some(e) = o.e_v {
+                    let var = o.variance.unwrap_or(self.cfg.sigma_v);
+                    let s = self.evidence.update(secs(o.utime), &e, var, o.p_cont);
+                    self.last = Some(s);
+                    match self.decider.observe(secs(o.utime), s.p_self) {
+                        Some(Verdict::SelfAgent) => {
+                            self.decide(Verdict::SelfAgent, Reason::EvidenceHigh, o.utime)
+                        }
+                        Some(Verdict::Other) => {
+                            self.decide(Verdict::Other, Reason::EvidenceLow, o.utime)
+                        }
+                        None => {}
+                    }
+                }
+                Ok(None)
+            }
+        }
+    }
+
+    /// Collecting (Alg. 1 lines 31-37): keep contingent samples; stop at N_s or timeout.
+    fn collect(&mut self, o: &Observation, elapsed: f64) -> Option<Request> {
+        if let Some(s_v) = o.s_v {
+            if o.p_cont > self.cfg.delta {
+                self.samples.push(Sample { joints: o.s_p, s_v });
+            }
+        }
+        if self.samples.len() < self.cfg.n_samples && elapsed < self.cfg.collect_timeout {
+            return None;
+        }
+        if self.samples.len() < self.cfg.min_samples {
+            self.decide(Verdict::Other, Reason::NoContingentSamples, o.utime);
+            return None;
+        }
+        self.enter(Phase::Training, o.utime);
+        Some(Request::Train(std::mem::take(&mut self.samples)))
+    }
+
+    /// The forward model was trained at `utime` µs with fit error `fit_error` (mean |ŝ − s_v|
+    /// on the samples, normalised units). Only valid in `Training`.
+    pub fn trained(&mut self, utime: i64, fit_error: f64) -> Result<(), EvidenceError> {
+        if self.phase != Phase::Training {
+            return Err(EvidenceError::NotTraining { phase: self.phase });
+        }
+        if !fit_error.is_finite() || fit_error < 0.0 {
+            return Err(EvidenceError::NonFinite { field: "fit_error" });
+        }
+        if fit_error > self.cfg.error_bound {
+            self.decide(Verdict::Other, Reason::ModelErrorHigh, utime);
+        } else {
+            self.eval_sum = 0.0;
+            self.eval_n = 0;
+            self.enter(Phase::Evaluating, utime);
+        }
+        Ok(())
+    }
+}
