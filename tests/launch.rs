@@ -36,7 +36,13 @@ fn launch(path: &std::path::Path, extra: &[&str]) -> (Child, Lines) {
             }
         });
     }
-    (child, Lines { rx, seen: Vec::new() })
+    (
+        child,
+        Lines {
+            rx,
+            seen: Vec::new(),
+        },
+    )
 }
 
 /// The launcher's output lines, kept as they arrive.
@@ -83,7 +89,8 @@ fn wait(mut child: Child) -> std::process::ExitStatus {
     }
 }
 
-const LOOP_UNTIL_INT: &str = "trap 'echo got INT; exit 0' INT; echo up; while :; do sleep 0.05; done";
+const LOOP_UNTIL_INT: &str =
+    "trap 'echo got INT; exit 0' INT; echo up; while :; do sleep 0.05; done";
 
 #[test]
 fn failed_nodes_restart_with_backoff_and_ctrl_c_stops_all() {

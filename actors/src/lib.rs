@@ -5,7 +5,10 @@
 //! scaled time or lock-step.
 
 pub mod channels;
+pub mod contingency;
 pub mod evidence;
+pub mod forward_model;
 pub mod inference;
+pub mod nn;
 pub mod perception;
 pub mod sim;

@@ -24,7 +24,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         bail!(
             "{} has no nodes for {}",
             a.file.display(),
-            a.host.as_deref().map_or("this launch (no --host)".to_owned(), |h| format!("host '{h}'"))
+            a.host
+                .as_deref()
+                .map_or("this launch (no --host)".to_owned(), |h| format!(
+                    "host '{h}'"
+                ))
         );
     }
     let exe = std::env::current_exe().context("finding the selfother binary")?;

@@ -92,10 +92,7 @@ pub enum LaunchFileError {
         reason: String,
     },
     #[error("{path}: {source}")]
-    Bus {
-        path: String,
-        source: bus::BusError,
-    },
+    Bus { path: String, source: bus::BusError },
 }
 
 /// What a node runs: the program and its arguments.
@@ -203,9 +200,15 @@ mod tests {
         assert!(f.nodes_for(Some("other")).is_empty());
         let c = f.nodes[0].command_line("/bin/selfother", "inproc");
         assert_eq!(c.program, "/bin/selfother");
-        assert_eq!(c.args, ["actor", "sim", "--scene", "mirror", "--bus", "inproc"]);
+        assert_eq!(
+            c.args,
+            ["actor", "sim", "--scene", "mirror", "--bus", "inproc"]
+        );
         let e = f.nodes[1].command_line("/bin/selfother", "inproc");
-        assert_eq!((e.program.as_str(), e.args.as_slice()), ("echo", &["hi".to_owned()][..]));
+        assert_eq!(
+            (e.program.as_str(), e.args.as_slice()),
+            ("echo", &["hi".to_owned()][..])
+        );
     }
 
     #[test]
@@ -213,7 +216,11 @@ mod tests {
         let e = |t: &str| LaunchFile::parse("bad.toml", t).unwrap_err().to_string();
         assert!(e("bus = \"inproc\"\nfoo = 1").contains("unknown field `foo`"));
         let both = "bus = \"inproc\"\n[[node]]\nname = \"a\"\nrun = [\"x\"]\nexec = [\"y\"]";
-        assert!(e(both).contains("node 'a': give exactly one"), "{}", e(both));
+        assert!(
+            e(both).contains("node 'a': give exactly one"),
+            "{}",
+            e(both)
+        );
         let twice = "bus = \"inproc\"\n[[node]]\nname = \"a\"\nrun = [\"x\"]\n[[node]]\nname = \"a\"\nrun = [\"x\"]";
         assert!(e(twice).contains("unique"));
         assert!(e("bus = \"tcp://x\"").contains("bad bus URL"));

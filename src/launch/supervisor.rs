@@ -114,7 +114,9 @@ pub fn supervise(file: &LaunchFile, nodes: &[&Node], exe: &str, stop: &AtomicBoo
                     start(slot, exe, &file.bus);
                 }
             }
-            let Some(child) = slot.child.as_mut() else { continue };
+            let Some(child) = slot.child.as_mut() else {
+                continue;
+            };
             let status = match child.try_wait() {
                 Ok(Some(status)) => status,
                 Ok(None) => continue,
@@ -169,7 +171,11 @@ pub fn supervise(file: &LaunchFile, nodes: &[&Node], exe: &str, stop: &AtomicBoo
 fn start(slot: &mut Slot, exe: &str, bus: &str) {
     match spawn(slot.node, exe, bus) {
         Ok(child) => {
-            say(format_args!("started {} (pid {})", slot.node.name, child.id()));
+            say(format_args!(
+                "started {} (pid {})",
+                slot.node.name,
+                child.id()
+            ));
             slot.child = Some(child);
             slot.started = Instant::now();
         }
@@ -199,7 +205,9 @@ fn stop_all(slots: &mut [Slot], timeout: Duration) {
     }
     let deadline = Instant::now() + timeout;
     for slot in slots.iter_mut() {
-        let Some(mut child) = slot.child.take() else { continue };
+        let Some(mut child) = slot.child.take() else {
+            continue;
+        };
         loop {
             match child.try_wait() {
                 Ok(Some(status)) => {
@@ -228,8 +236,11 @@ mod tests {
 
     #[test]
     fn backoff_doubles_and_is_capped() {
-        let f = LaunchFile::parse("t", "bus = \"inproc\"\nbackoff_ms = 100\nmax_backoff_ms = 1000")
-            .unwrap();
+        let f = LaunchFile::parse(
+            "t",
+            "bus = \"inproc\"\nbackoff_ms = 100\nmax_backoff_ms = 1000",
+        )
+        .unwrap();
         let ms: Vec<u128> = (1..=6).map(|n| backoff(&f, n).as_millis()).collect();
         assert_eq!(ms, [100, 200, 400, 800, 1000, 1000]);
     }

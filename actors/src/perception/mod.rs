@@ -1,4 +1,17 @@
 //! Perception (Alg. 1 line 4): dense optical flow between consecutive frames, the moving-pixel
 //! mask, its blobs, and the features s_v and h.
 
+pub mod blobs;
+pub mod dis;
+pub mod error;
+pub mod features;
+pub mod gray;
 pub mod histogram;
+pub mod params;
+pub mod pyramid;
+pub mod stream;
+
+pub use error::PerceptionError;
+pub use features::{BlobFeature, Features};
+pub use params::{DisParams, PerceptionParams};
+pub use stream::Perception;

@@ -1,0 +1,16 @@
+//! The contingency classifier of Sec. 2.3.3: p(contingent) — did my own action cause the
+//! visual motion I see? — from the 7 joint velocities, the 10-bin histogram of flow
+//! directions over moving pixels and, optionally, the joints μ; an MLP with a logistic output
+//! trained with binary cross-entropy on logits and Adam (lr 0.01).
+//!
+//! - [`features`]: the input vector; [`model`]: the network, training, save/load;
+//! - [`data`]: training sets from the simulator (the robot looking at its own arm, no mirror);
+//! - [`metrics`]: accuracy and ROC AUC.
+
+pub mod data;
+pub mod features;
+pub mod metrics;
+pub mod model;
+
+pub use features::{Features, NUM_FEATURES};
+pub use model::{ContingencyConfig, ContingencyError, ContingencyModel, ContingencyReport};
