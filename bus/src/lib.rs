@@ -151,7 +151,11 @@ fn open_lcm(url: &BusUrl) -> Result<Arc<dyn Bus>, BusError> {
 
 #[cfg(not(feature = "lcm"))]
 fn open_lcm(url: &BusUrl) -> Result<Arc<dyn Bus>, BusError> {
-    unreachable!("check_url refuses {} without the lcm feature", url.original)
+    // check_url already refused it; the same error, should a caller come here directly.
+    Err(BusError::NotBuilt {
+        url: url.original.clone(),
+        feature: "lcm",
+    })
 }
 
 #[cfg(test)]
