@@ -25,6 +25,8 @@ enum Command {
     LogInfo(cli::log_info::Args),
     /// The simulated TIAGo without a bus: the arm waves; writes frames, a contact sheet, truth.
     Sim(cli::sim::Args),
+    /// Print the algorithms' parameters (defaults), or check a TOML configuration file.
+    Config(cli::config::Args),
     /// Start a launch file's nodes as supervised processes.
     Launch(cli::launch::Args),
     /// Run one actor as this process, on a bus.
@@ -45,6 +47,7 @@ fn main() -> std::process::ExitCode {
         Command::Record(a) => cli::record::run(a),
         Command::Replay(a) => cli::replay::run(a),
         Command::LogInfo(a) => cli::log_info::run(a),
+        Command::Config(a) => cli::config::run(a),
         Command::Launch(a) => cli::launch::run(a),
         Command::Actor(a) => cli::actor::run(a),
         Command::Bench(b) => cli::bench::run(b),

@@ -5,6 +5,7 @@
 //! scaled time or lock-step.
 
 pub mod channels;
+pub mod config;
 pub mod contingency;
 pub mod evidence;
 pub mod forward_model;

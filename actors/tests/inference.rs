@@ -55,7 +55,8 @@ impl ForwardModel for MirrorModel {
             }
         }
         Prediction {
-            g: self.g(mu),
+            kernel: 0,
+            mean: self.g(mu),
             variance: 1e-3,
             jacobian,
         }
@@ -128,7 +129,8 @@ fn one_visual_step_known_answer() {
     jacobian[0][1] = 2.0; // dg_x / dmu_2
     jacobian[1][4] = -3.0; // dg_y / dmu_5
     let p = Prediction {
-        g: [0.5, 0.5],
+        kernel: 0,
+        mean: [0.5, 0.5],
         variance: 0.01,
         jacobian,
     };
@@ -215,7 +217,7 @@ fn image_attractor_points_the_image_towards_the_goal() {
     let m = MirrorModel::new();
     let mu = Vector7::from(WAVE_START);
     let p = m.predict(&WAVE_START);
-    let rho = [p.g[0] + 0.05, p.g[1] - 0.02];
+    let rho = [p.mean[0] + 0.05, p.mean[1] - 0.02];
     let at = attract(&Goal::Image(rho), &mu, Some(&p), 1.0, 1e-4).unwrap();
     // J f = gain (rho - g) for a full-rank J and small damping.
     let j = Matrix2x7::from_fn(|r, c| p.jacobian[r][c]);
@@ -418,7 +420,8 @@ fn bad_input_is_an_error_and_changes_nothing() {
         Err(InferenceError::BadDt(_))
     ));
     let p = Prediction {
-        g: [0.5, f64::INFINITY],
+        kernel: 0,
+        mean: [0.5, f64::INFINITY],
         variance: 1e-3,
         jacobian: [[0.0; 7]; 2],
     };

@@ -2,6 +2,7 @@
 
 pub mod actor;
 pub mod bench;
+pub mod config;
 pub mod launch;
 pub mod log_info;
 pub mod record;

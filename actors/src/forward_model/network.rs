@@ -68,6 +68,16 @@ pub struct Prediction {
     pub jacobian: [[f64; INPUTS]; OUTPUTS],
 }
 
+impl Prediction {
+    /// Whether every number is finite and the variance positive.
+    pub fn is_valid(&self) -> bool {
+        self.mean.iter().all(|v| v.is_finite())
+            && self.variance.is_finite()
+            && self.variance > 0.0
+            && self.jacobian.iter().flatten().all(|v| v.is_finite())
+    }
+}
+
 /// The activations of one forward pass, kept for the backward pass.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Pass {

@@ -64,7 +64,7 @@ pub fn attract(
             let p = prediction?;
             let j = jacobian(p);
             let pinv = damped_pinv(&j, lambda)?;
-            let err = nalgebra::Vector2::new(rho[0] - p.g[0], rho[1] - p.g[1]);
+            let err = nalgebra::Vector2::new(rho[0] - p.mean[0], rho[1] - p.mean[1]);
             Some(Attraction {
                 f: pinv * err * gain,
                 df_dmu: pinv * j * -gain,

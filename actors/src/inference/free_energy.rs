@@ -159,7 +159,7 @@ impl ActiveInference {
                 if !sv.iter().all(|x| x.is_finite()) {
                     return Err(InferenceError::NonFinite { field: "s_v" });
                 }
-                let e = Vector2::new(sv[0] - p.g[0], sv[1] - p.g[1]);
+                let e = Vector2::new(sv[0] - p.mean[0], sv[1] - p.mean[1]);
                 let jt_e = jacobian(p).transpose() * e / c.sigma_v;
                 mu_dot += jt_e;
                 a_dot -= jt_e * (c.action_gain * dt);
