@@ -20,6 +20,13 @@ if [ ${#need_debs[@]} -gt 0 ]; then
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need_debs[@]}" >/dev/null
 fi
 
+# A 640x480 frame over udpm needs a 4 MiB socket buffer (recv_buf_size=4194304 in the URLs);
+# the kernel caps it at net.core.rmem_max.
+if [ "$(cat /proc/sys/net/core/rmem_max 2>/dev/null || echo 0)" -lt 4194304 ] && [ "$(id -u)" -eq 0 ]; then
+    echo "== raising net.core.rmem_max to 4194304 for the udpm tests"
+    sysctl -q -w net.core.rmem_max=4194304 || echo "   (could not; large udpm messages may drop)"
+fi
+
 PYENV_DIR="$PWD/target/pyenv"
 if ! "$PYENV_DIR/bin/python" -c 'import lcm' 2>/dev/null; then
     echo "== creating $PYENV_DIR with PyPI lcm"
