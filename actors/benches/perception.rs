@@ -2,6 +2,11 @@
 //! (grayscale + pyramid + flow + segmentation; median and p90), the flow alone, and the
 //! endpoint error against the renderer's true flow on moving pixels. Single-threaded.
 //!
+//! Then the same frames through OpenCV's DIS (presets ULTRAFAST and FAST, one thread) by
+//! `benches/opencv_dis.py`, in a virtual environment made on first use
+//! (`target/pyenv-bench`, `pip install opencv-python-headless numpy`; or the Python in
+//! `SELFOTHER_BENCH_PYTHON`), printed in the same table.
+//!
 //! `cargo bench -p selfother-actors --bench perception`
 
 use actors::perception::dis::DisFlow;
@@ -12,6 +17,9 @@ use sim::config::{SceneConfig, SceneKind};
 use sim::flow::FlowField;
 use sim::image::Image;
 use sim::world::Sim;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::time::Instant;
 
 const FRAMES: usize = 150;
@@ -56,6 +64,58 @@ fn flow_only(dis: DisParams, frames: &[Image]) -> f64 {
         std::mem::swap(&mut cur, &mut prev);
     }
     percentile(&mut times, 0.5)
+}
+
+/// Writes a scene's frames and true flow for `opencv_dis.py`.
+fn write_scene(dir: &Path, scene: &str, frames: &[Image], flows: &[FlowField]) {
+    let dir = dir.join(scene);
+    std::fs::create_dir_all(&dir).expect("bench directory");
+    let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("frames.u8")).unwrap());
+    for img in frames {
+        f.write_all(&img.data).unwrap();
+    }
+    let mut t = std::io::BufWriter::new(std::fs::File::create(dir.join("truth.f32")).unwrap());
+    for flow in flows {
+        for i in 0..flow.moving.len() {
+            for v in [flow.dx[i], flow.dy[i], f32::from(u8::from(flow.moving[i]))] {
+                t.write_all(&v.to_le_bytes()).unwrap();
+            }
+        }
+    }
+}
+
+/// The Python with OpenCV: `SELFOTHER_BENCH_PYTHON`, or a venv made under target/ on first use.
+fn opencv_python(root: &Path) -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("SELFOTHER_BENCH_PYTHON") {
+        return Some(p.into());
+    }
+    let venv = root.join("target/pyenv-bench");
+    let python = venv.join("bin/python");
+    let has_cv2 = |p: &Path| {
+        Command::new(p)
+            .args(["-c", "import cv2, numpy"])
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if !has_cv2(&python) {
+        eprintln!(
+            "creating {} with opencv-python-headless (once)",
+            venv.display()
+        );
+        let made = Command::new("python3")
+            .args(["-m", "venv"])
+            .arg(&venv)
+            .status()
+            .is_ok_and(|s| s.success())
+            && Command::new(venv.join("bin/pip"))
+                .args(["install", "-q", "opencv-python-headless", "numpy"])
+                .status()
+                .is_ok_and(|s| s.success());
+        if !made {
+            return None;
+        }
+    }
+    has_cv2(&python).then_some(python)
 }
 
 fn main() {
@@ -121,6 +181,38 @@ fn main() {
                 flow_only(dis, frames),
                 e / n.max(1) as f64,
                 e1 / n1.max(1) as f64
+            );
+        }
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("perception-bench");
+    for (scene, (frames, flows)) in &scenes {
+        write_scene(&dir, scene, frames, flows);
+    }
+    let Some(python) = opencv_python(&root) else {
+        println!("(OpenCV side skipped: no Python with opencv-python-headless could be set up)");
+        return;
+    };
+    let out = Command::new(python)
+        .arg(root.join("benches/opencv_dis.py"))
+        .arg(&dir)
+        .args(scenes.iter().map(|s| s.0))
+        .output()
+        .expect("running benches/opencv_dis.py");
+    if !out.status.success() {
+        println!(
+            "(OpenCV side failed: {})",
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
+        return;
+    }
+    println!("(OpenCV rows: grayscale + DIS, one thread — compare with 'flow only ms')");
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if let [name, scene, n, med, p90, epe, epe1] = f[..] {
+            println!(
+                "{name:<10} {scene:<7} {n:>7} {med:>9} {p90:>8} {:>13} {epe:>10} {epe1:>12}",
+                "-"
             );
         }
     }
