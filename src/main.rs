@@ -2,6 +2,7 @@
 
 mod cli;
 mod launch;
+mod report;
 
 use clap::{Parser, Subcommand};
 
@@ -17,6 +18,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// One trial with every actor in this process: the verdict, figures and summary.json.
+    Demo(cli::demo::Args),
+    /// The paper's experiments: many trials per condition, a table of verdicts and times.
+    Experiment(cli::experiment::Args),
     /// Record a bus to an LCM event log (the format lcm-logger writes).
     Record(cli::record::Args),
     /// Replay an LCM event log onto a bus.
@@ -25,6 +30,8 @@ enum Command {
     LogInfo(cli::log_info::Args),
     /// The simulated TIAGo without a bus: the arm waves; writes frames, a contact sheet, truth.
     Sim(cli::sim::Args),
+    /// Regenerate the contingency classifier's data and weights from a seed (actors/data/contingency.json).
+    TrainContingency(cli::train_contingency::Args),
     /// Print the algorithms' parameters (defaults), or check a TOML configuration file.
     Config(cli::config::Args),
     /// Start a launch file's nodes as supervised processes.
@@ -44,10 +51,13 @@ fn main() -> std::process::ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let result = match cli.command {
+        Command::Demo(a) => cli::demo::run(a),
+        Command::Experiment(a) => cli::experiment::run(a),
         Command::Record(a) => cli::record::run(a),
         Command::Replay(a) => cli::replay::run(a),
         Command::LogInfo(a) => cli::log_info::run(a),
         Command::Config(a) => cli::config::run(a),
+        Command::TrainContingency(a) => cli::train_contingency::run(a),
         Command::Launch(a) => cli::launch::run(a),
         Command::Actor(a) => cli::actor::run(a),
         Command::Bench(b) => cli::bench::run(b),

@@ -1,6 +1,6 @@
 //! Every parameter of the algorithms in one TOML file, each section with its documented
 //! defaults: `[perception]` (DIS flow, moving mask, blobs), `[contingency]`, `[forward_model]`
-//! (the MDN), `[inference]` (active inference), `[evidence]` (evidence and learning).
+//! (the MDN), `[inference]` (active inference), `[goals]` (the left/right goal schedule), `[evidence]` (evidence and learning).
 //! A missing section or field takes its default; an unknown one is an error.
 //! `selfother config` prints the defaults; `selfother config FILE` checks a file.
 
@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::contingency::ContingencyConfig;
 use crate::evidence::EvidenceConfig;
 use crate::forward_model::MdnConfig;
-use crate::inference::InferenceConfig;
+use crate::inference::{GoalConfig, InferenceConfig};
 use crate::perception::PerceptionParams;
 
 /// The parameters of every algorithm.
@@ -20,6 +20,7 @@ pub struct Config {
     pub contingency: ContingencyConfig,
     pub forward_model: MdnConfig,
     pub inference: InferenceConfig,
+    pub goals: GoalConfig,
     pub evidence: EvidenceConfig,
 }
 

@@ -4,6 +4,7 @@
 //! `JOINT_STATE`, `CAMERA_RGB` and `SIM_TRUTH` and obeys `ARM_VELOCITY_CMD`, in real time,
 //! scaled time or lock-step.
 
+pub mod actor;
 pub mod channels;
 pub mod config;
 pub mod contingency;
@@ -12,4 +13,5 @@ pub mod forward_model;
 pub mod inference;
 pub mod nn;
 pub mod perception;
+pub mod pipeline;
 pub mod sim;

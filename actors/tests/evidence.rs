@@ -166,18 +166,30 @@ const HAND: Option<[f64; 2]> = Some([0.7, 0.6]);
 #[test]
 fn outcome_1_no_contingent_samples_is_other() {
     let mut m = Learning::new(EvidenceConfig::default()).unwrap();
-    // Nothing moves: stay observing.
-    assert!(drive(&mut m, 0.0, 3.0, |_| (None, None, 0.0)).is_empty());
-    assert_eq!(m.phase(), Phase::Observing);
     // Something moves, but not with us: collect for 20 s, keep nothing, decide other.
-    assert!(drive(&mut m, 3.0, 30.0, |_| (HAND, None, 0.1)).is_empty());
+    assert!(drive(&mut m, 0.0, 30.0, |_| (HAND, None, 0.1)).is_empty());
     let d = m.decision().unwrap();
     assert_eq!(
         (d.verdict, d.reason),
         (Verdict::Other, Reason::NoContingentSamples)
     );
-    assert!((d.time_to_decision - 23.0).abs() < 0.05, "{d:?}");
+    assert!((d.time_to_decision - 20.0).abs() < 0.05, "{d:?}");
     assert_eq!(m.phase(), Phase::Decided);
+}
+
+#[test]
+fn outcome_1_when_nothing_moves_at_all() {
+    let mut m = Learning::new(EvidenceConfig::default()).unwrap();
+    // Without a model every moment is an outlier: collecting starts at once, seen or not.
+    assert!(drive(&mut m, 0.0, 1.0, |_| (None, None, 0.0)).is_empty());
+    assert_eq!(m.phase(), Phase::Collecting);
+    assert!(drive(&mut m, 1.0, 30.0, |_| (None, None, 0.0)).is_empty());
+    let d = m.decision().unwrap();
+    assert_eq!(
+        (d.verdict, d.reason),
+        (Verdict::Other, Reason::NoContingentSamples)
+    );
+    assert!((d.time_to_decision - 20.0).abs() < 0.05, "{d:?}");
 }
 
 #[test]
@@ -240,6 +252,35 @@ fn outcome_2_error_that_stays_high_is_other() {
         (Verdict::Other, Reason::ModelErrorHigh)
     );
     assert!((d.time_to_decision - 9.0).abs() < 0.05, "{d:?}");
+}
+
+#[test]
+fn evaluation_waits_until_the_hand_was_seen_and_ignores_a_few_outliers() {
+    let mut m = trained_machine();
+    m.trained(7_000_000, 0.01).unwrap();
+    // The arm pauses: nothing seen for 3 s, longer than eval_time; still evaluating.
+    drive(&mut m, 7.0, 3.0, |_| (None, None, 0.0));
+    assert_eq!(m.phase(), Phase::Evaluating);
+    // Then the hand is seen; one frame in four is a bad blob (0.2 off): the median decides.
+    drive(&mut m, 10.0, 1.0, |t| {
+        let bad = ((t * 30.0).round() as i64) % 4 == 0;
+        (HAND, Some(if bad { [0.2, 0.0] } else { [0.01, 0.0] }), 0.9)
+    });
+    assert_eq!(m.phase(), Phase::Accumulating, "{:?}", m.decision());
+}
+
+#[test]
+fn evaluation_gives_up_when_the_hand_is_never_seen() {
+    let mut m = trained_machine();
+    m.trained(7_000_000, 0.01).unwrap();
+    drive(&mut m, 7.0, 11.0, |_| (None, None, 0.0));
+    let d = m.decision().unwrap();
+    assert_eq!(
+        (d.verdict, d.reason),
+        (Verdict::Other, Reason::ModelErrorHigh)
+    );
+    // eval_timeout 10 s after the training at 7 s.
+    assert!((d.time_to_decision - 17.0).abs() < 0.05, "{d:?}");
 }
 
 #[test]
@@ -306,6 +347,7 @@ fn bad_input_is_refused() {
         Err(EvidenceError::NonFinite { field: "s_v" })
     );
     assert_eq!(m.phase(), Phase::Observing, "refused input changes nothing");
+    assert_eq!(m.status().samples, 0);
     m.tick(&o).unwrap();
     assert_eq!(
         m.tick(&Observation { utime: 5, ..o }),

@@ -303,6 +303,7 @@ fn lcm_round_trip_keeps_every_weight_and_rejects_wrong_shapes() {
         num_samples: 200,
         epochs: 1000,
         final_nll: -4.5,
+        fit_error: 0.01,
     };
     let header = Header {
         utime: 42,

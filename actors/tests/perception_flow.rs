@@ -81,7 +81,10 @@ fn run(params: PerceptionParams, prev: &[u8], cur: &[u8]) -> Perception {
 
 #[test]
 fn subpixel_translations() {
+    // (The defaults without their refinement, `DisParams::unrefined`, take few damped steps and
+    // lean on it: they are compared with the defaults in `refinement_on_known_flows`.)
     let presets = [
+        ("default", DisParams::default()),
         ("ultrafast", DisParams::ultrafast()),
         ("fast", DisParams::fast()),
         ("medium", DisParams::medium()),
@@ -224,6 +227,120 @@ fn moving_patch_on_static_background() {
     println!("patch histogram {:.3?}", f.histogram);
     assert!(f.histogram[4] > 0.8, "{:?}", f.histogram);
     assert!((f.histogram.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+}
+
+/// Frames whose content moved by `(tx, ty)` px, of a texture smooth at the searched levels (its
+/// shortest period 45 px: 11 px at a quarter of the resolution), plus sensor noise of
+/// amplitude `noise` grey levels (deterministic).
+fn smooth_pair(tx: f64, ty: f64, noise: f64) -> (Vec<u8>, Vec<u8>) {
+    let jitter = |x: f64, y: f64, s: f64| {
+        let v = ((x * 12.9898 + y * 78.233 + s) * 0.5).sin() * 43758.5453;
+        noise * 2.0 * (v - v.floor() - 0.5)
+    };
+    let prev = frame(|x, y| texture(0.4 * x, 0.4 * y, 5) + jitter(x, y, 0.0));
+    let cur = frame(|x, y| texture(0.4 * (x - tx), 0.4 * (y - ty), 5) + jitter(x, y, 1.0));
+    (prev, cur)
+}
+
+/// The variational refinement (DIS's last step per level) against the same search without it:
+/// it must not add error on smooth translations, and it must remove error where the patches
+/// alone are noisy: a rotation, sensor noise, a moving patch.
+#[test]
+fn refinement_on_known_flows() {
+    let refined = PerceptionParams::default();
+    let unrefined = PerceptionParams {
+        dis: DisParams::unrefined(),
+        ..Default::default()
+    };
+    let both = |prev: &[u8],
+                cur: &[u8],
+                truth: &dyn Fn(usize, usize) -> [f64; 2],
+                keep: &dyn Fn(usize, usize) -> bool| {
+        let a = epe(&run(refined, prev, cur), truth, keep).0;
+        let b = epe(&run(unrefined, prev, cur), truth, keep).0;
+        (a, b)
+    };
+    let all = |_: usize, _: usize| true;
+    let mut failures = Vec::new();
+    for (tx, ty) in [
+        (0.5, 0.0),
+        (1.3, -0.6),
+        (-2.7, 1.9),
+        (6.2, 3.1),
+        (14.0, -8.5),
+    ] {
+        let (prev, cur) = smooth_pair(tx, ty, 0.0);
+        let (a, b) = both(&prev, &cur, &|_, _| [tx, ty], &all);
+        println!(
+            "smooth translation ({tx:+.1}, {ty:+.1}): EPE refined {a:.4} px, unrefined {b:.4} px"
+        );
+        if !(a <= b + 0.002 && a < 0.06) {
+            failures.push(format!(
+                "translation ({tx}, {ty}): refined {a}, unrefined {b}"
+            ));
+        }
+    }
+    for (tx, ty) in [(0.7, -0.4), (3.3, 2.1)] {
+        let (prev, cur) = smooth_pair(tx, ty, 6.0);
+        let (a, b) = both(&prev, &cur, &|_, _| [tx, ty], &all);
+        println!("noisy translation ({tx:+.1}, {ty:+.1}), ±6 grey: EPE refined {a:.4} px, unrefined {b:.4} px");
+        let better = a < 0.85 * b;
+        if !better {
+            failures.push(format!("noisy ({tx}, {ty}): refined {a}, unrefined {b}"));
+        }
+    }
+    // A rotation of 2° about a point off the centre (a smooth, non-uniform field).
+    let (cx, cy, ang) = (260.0, 300.0, 2.0f64.to_radians());
+    let back = move |x: f64, y: f64| {
+        let (u, v) = (x - cx, y - cy);
+        (
+            cx + ang.cos() * u + ang.sin() * v,
+            cy - ang.sin() * u + ang.cos() * v,
+        )
+    };
+    let prev = frame(|x, y| texture(0.6 * x, 0.6 * y, 6));
+    let cur = frame(|x, y| {
+        let (px, py) = back(x, y);
+        texture(0.6 * px, 0.6 * py, 6)
+    });
+    let truth = move |x: usize, y: usize| {
+        let (px, py) = back(x as f64, y as f64);
+        [x as f64 - px, y as f64 - py]
+    };
+    let (a, b) = both(&prev, &cur, &truth, &all);
+    println!("rotation 2°: EPE refined {a:.4} px, unrefined {b:.4} px");
+    let better = a < 0.8 * b;
+    if !better {
+        failures.push(format!("rotation: refined {a}, unrefined {b}"));
+    }
+    // A textured patch moving over a static background: the patches that straddle its edge
+    // smear the flow; the refinement's data terms pull it back.
+    let (x0, y0, pw, ph, tx, ty) = (260.0, 170.0, 140.0, 110.0, 2.6, 1.7);
+    let scene = |ox: f64, oy: f64| {
+        move |x: f64, y: f64| {
+            let (u, v) = (x - ox, y - oy);
+            if (0.0..pw).contains(&u) && (0.0..ph).contains(&v) {
+                255.0 - texture(0.7 * u, 0.7 * v, 7)
+            } else {
+                texture(0.6 * x, 0.6 * y, 8)
+            }
+        }
+    };
+    let (prev, cur) = (frame(scene(x0 - tx, y0 - ty)), frame(scene(x0, y0)));
+    let inside = |x: usize, y: usize| {
+        let (u, v) = (x as f64 - x0, y as f64 - y0);
+        (0.0..pw).contains(&u) && (0.0..ph).contains(&v)
+    };
+    let truth = |x: usize, y: usize| if inside(x, y) { [tx, ty] } else { [0.0, 0.0] };
+    let (a, b) = both(&prev, &cur, &truth, &inside);
+    let (a_all, b_all) = both(&prev, &cur, &truth, &all);
+    println!(
+        "moving patch: EPE inside refined {a:.4} px, unrefined {b:.4} px; everywhere {a_all:.4}, {b_all:.4}"
+    );
+    if !(a < 0.9 * b && a_all < b_all) {
+        failures.push(format!("patch: inside {a} vs {b}, all {a_all} vs {b_all}"));
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 #[test]

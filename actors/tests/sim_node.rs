@@ -21,10 +21,9 @@ const LOCKSTEP: ClockMode = ClockMode::LockStep {
 
 fn config(scene: SceneKind, clock: ClockMode, duration_s: f64, wave: bool) -> SimNodeConfig {
     SimNodeConfig {
-        scene: SceneConfig::new(scene, 3),
-        clock,
         duration_s: Some(duration_s),
         wave,
+        ..SimNodeConfig::new(SceneConfig::new(scene, 3), clock)
     }
 }
 

@@ -17,8 +17,8 @@ pub mod runtime;
 pub mod testing;
 
 pub use runtime::{
-    peek_fingerprint, DecodeError, DecodeErrorKind, EncodeError, Message, Primitive, Reader,
-    TypeInfo,
+    peek_fingerprint, peek_header, DecodeError, DecodeErrorKind, EncodeError, Message, Primitive,
+    Reader, TypeInfo,
 };
 pub use testing::Dump;
 

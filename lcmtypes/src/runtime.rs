@@ -74,6 +74,17 @@ pub fn peek_fingerprint(data: &[u8]) -> Option<u64> {
         .map(|b| u64::from_be_bytes(b.try_into().expect("8 bytes")))
 }
 
+/// `header.utime` and `header.seq` of an encoded selfother message (every selfother type
+/// starts with `header_t header`: after the 8-byte fingerprint come utime and seq, big-endian),
+/// without decoding the rest. `None` if there are fewer than 24 bytes.
+pub fn peek_header(data: &[u8]) -> Option<(i64, i64)> {
+    let word = |at: usize| {
+        data.get(at..at + 8)
+            .map(|b| i64::from_be_bytes(b.try_into().expect("8 bytes")))
+    };
+    Some((word(8)?, word(16)?))
+}
+
 /// Why decoding failed.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum DecodeErrorKind {

@@ -3,11 +3,14 @@
 pub mod actor;
 pub mod bench;
 pub mod config;
+pub mod demo;
+pub mod experiment;
 pub mod launch;
 pub mod log_info;
 pub mod record;
 pub mod replay;
 pub mod sim;
+pub mod train_contingency;
 
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;

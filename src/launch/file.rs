@@ -211,6 +211,31 @@ mod tests {
         );
     }
 
+    /// (They name LCM buses: with the `lcm` feature only.)
+    #[cfg(feature = "lcm")]
+    #[test]
+    fn the_launch_files_in_the_repository_parse_and_their_commands_are_valid() {
+        use clap::Parser;
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/launch");
+        let mut checked = 0;
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension() != Some("toml".as_ref()) {
+                continue;
+            }
+            let f = LaunchFile::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            for n in f.nodes.iter().filter(|n| n.run.is_some()) {
+                let c = n.command_line("selfother", &f.bus);
+                let argv = std::iter::once("selfother".to_owned()).chain(c.args.clone());
+                if let Err(e) = crate::Cli::try_parse_from(argv) {
+                    panic!("{}: node {}: {e}", path.display(), n.name);
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked >= 10, "{checked} run lines checked");
+    }
+
     #[test]
     fn errors_name_the_file_and_the_problem() {
         let e = |t: &str| LaunchFile::parse("bad.toml", t).unwrap_err().to_string();

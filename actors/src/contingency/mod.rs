@@ -4,13 +4,19 @@
 //! trained with binary cross-entropy on logits and Adam (lr 0.01).
 //!
 //! - [`features`]: the input vector; [`model`]: the network, training, save/load;
-//! - [`data`]: training sets from the simulator (the robot looking at its own arm, no mirror);
+//! - [`data`]: training sets from the simulator through our perception (the robot looking at
+//!   its own arm, no mirror, and away from it), with the view symmetries of the histogram;
+//! - [`train`]: the shipped weights regenerated from a seed, held-out scores, the scene check;
 //! - [`metrics`]: accuracy and ROC AUC.
+//!
+//! The shipped weights (`actors/data/contingency.json`, [`ContingencyModel::shipped`]) are built
+//! into the binary; `selfother train-contingency` rewrites them.
 
 pub mod data;
 pub mod features;
 pub mod metrics;
 pub mod model;
+pub mod train;
 
 pub use features::{Features, NUM_FEATURES};
 pub use model::{ContingencyConfig, ContingencyError, ContingencyModel, ContingencyReport};

@@ -14,6 +14,10 @@ use std::io::{Read, Write};
 pub const HIDDEN: usize = 32;
 /// The `format` tag of saved weights.
 pub const FORMAT: &str = "selfother-contingency-v1";
+/// The shipped weights (`actors/data/contingency.json`, built into the binary): what
+/// `selfother train-contingency` writes with its defaults
+/// ([`super::train::TrainingSetup::default`]).
+pub const SHIPPED_JSON: &str = include_str!("../../data/contingency.json");
 
 /// Why the classifier could not be trained, saved or loaded.
 #[derive(Debug, thiserror::Error)]
@@ -45,6 +49,11 @@ pub struct ContingencyConfig {
     pub seed: u64,
     /// Feed the joints μ too (the paper's "optionally mu").
     pub use_mu: bool,
+    /// Inputs are standardised by their training standard deviation, but never by less than
+    /// this: a joint the training motions hardly move (std 0.0006 rad/s) would otherwise turn
+    /// encoder noise (±0.005 rad/s) into inputs of 10 σ and the output into a coin toss.
+    /// Default 0.05 (rad/s for velocities; histogram bins have std ≈ 0.1).
+    pub min_input_std: f64,
 }
 
 impl Default for ContingencyConfig {
@@ -55,6 +64,7 @@ impl Default for ContingencyConfig {
             adam: AdamConfig::default(),
             seed: 0,
             use_mu: false,
+            min_input_std: 0.05,
         }
     }
 }
@@ -179,9 +189,7 @@ impl ContingencyModel {
             let m = col().sum::<f64>() / n;
             let sd = (col().map(|v| (v - m).powi(2)).sum::<f64>() / n).sqrt();
             input_mean[j] = m;
-            if sd > 1e-9 {
-                input_scale[j] = sd;
-            }
+            input_scale[j] = sd.max(config.min_input_std).max(1e-9);
         }
         let mut rng = Rng::stream(config.seed, "contingency-init");
         let mut model = Self {
@@ -227,6 +235,11 @@ impl ContingencyModel {
                 final_loss,
             },
         ))
+    }
+
+    /// The shipped classifier ([`SHIPPED_JSON`]), the pipeline's default.
+    pub fn shipped() -> Result<Self, ContingencyError> {
+        Self::load(SHIPPED_JSON.as_bytes())
     }
 
     /// Writes the weights as JSON.

@@ -62,6 +62,12 @@ pub struct EvidenceConfig {
     /// After training, the visual error is watched this long, s, before evidence accumulates.
     /// Default 2.
     pub eval_time: f64,
+    /// … and until this many frames with a visual error were seen (the arm may be pausing
+    /// between goals when the model arrives, and nothing is seen while it does). Default 10.
+    pub eval_min_samples: usize,
+    /// … but no longer than this, s: a model whose hand is never seen is outcome 2.
+    /// Default 10.
+    pub eval_timeout: f64,
     /// Outcome 2 when the training fit error, or the mean |e_v| over `eval_time`, exceeds
     /// this. Default 0.05 (32 px across).
     pub error_bound: f64,
@@ -87,6 +93,8 @@ impl Default for EvidenceConfig {
             collect_timeout: 20.0,
             min_samples: 20,
             eval_time: 2.0,
+            eval_min_samples: 10,
+            eval_timeout: 10.0,
             error_bound: 0.05,
         }
     }
@@ -111,6 +119,9 @@ impl EvidenceConfig {
             if !pos(v) {
                 return bad(field);
             }
+        }
+        if !(self.eval_timeout.is_finite() && self.eval_timeout >= self.eval_time) {
+            return bad("eval_timeout");
         }
         for (field, v) in [("hold", self.hold), ("eval_time", self.eval_time)] {
             if !nonneg(v) {

@@ -6,14 +6,15 @@
 //!   Evaluating --eval_time, error small--> Accumulating --p_self held--> Decided
 //! ```
 //!
-//! - **Observing**: a visual sample with no model yet, or with |e_v| > outlier_bound, is an
-//!   outlier and starts collecting.
+//! - **Observing**: any observation while there is no model yet, or a visual sample with
+//!   |e_v| > outlier_bound, is an outlier and starts collecting.
 //! - **Collecting**: a sample (s_p, s_v) is kept when p(cont) > delta, until N_s samples or
 //!   `collect_timeout` s. Fewer than `min_samples` → **outcome 1**: other, nothing contingent
 //!   to learn from. Otherwise the machine emits [`Request::Train`] with the samples.
 //! - **Training**: the caller trains the forward model (an external event) and reports
 //!   [`Learning::trained`] with the fit error. A fit error above `error_bound` → **outcome 2**.
-//! - **Evaluating**: for `eval_time` s the live |e_v| is averaged; above `error_bound` (or no
+//! - **Evaluating**: for `eval_time` s, and until `eval_min_samples` frames showed the hand
+//!   (at most `eval_timeout` s), the live |e_v| is watched; its median above `error_bound` (or no
 //!   visual sample at all) → **outcome 2**: a model was learnt but does not predict what is seen.
 //! - **Accumulating**: the evidence (L, p_norm, p_self) accumulates from a fresh start; p_self
 //!   held above the self threshold → **outcome 3**: self; held below the other threshold →
@@ -62,6 +63,13 @@ pub enum Phase {
     Evaluating,
     Accumulating,
     Decided,
+}
+
+impl Phase {
+    /// Learning (collecting samples, training): what the paper's Fig. 6 shades.
+    pub fn is_learning(self) -> bool {
+        matches!(self, Phase::Collecting | Phase::Training)
+    }
 }
 
 /// Why the verdict is what it is (the paper's three outcomes, Sec. 2.2).
@@ -115,8 +123,8 @@ pub struct Learning {
     start: Option<i64>,
     phase_start: i64,
     samples: Vec<Sample>,
-    eval_sum: f64,
-    eval_n: usize,
+    /// |e_v| of the frames seen while evaluating.
+    eval_errors: Vec<f64>,
     evidence: Evidence,
     decider: Decider,
     last: Option<EvidenceSample>,
@@ -126,6 +134,20 @@ pub struct Learning {
 
 fn secs(us: i64) -> f64 {
     us as f64 * 1e-6
+}
+
+/// The median of `v` (reordered), `None` if empty.
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
 }
 
 fn norm(e: &[f64; 2]) -> f64 {
@@ -145,8 +167,7 @@ impl Learning {
             start: None,
             phase_start: 0,
             samples: Vec::new(),
-            eval_sum: 0.0,
-            eval_n: 0,
+            eval_errors: Vec::new(),
             last: None,
             last_utime: None,
             decision: None,
@@ -228,8 +249,10 @@ impl Learning {
         let elapsed = secs(o.utime - self.phase_start);
         match self.phase {
             Phase::Observing => {
-                let outlier =
-                    o.s_v.is_some() && o.e_v.map_or(true, |e| norm(&e) > self.cfg.outlier_bound);
+                // Without a model every moment is an outlier (nothing is predicted), so
+                // collecting starts at once, seen or not: a scene where nothing moves ends
+                // in outcome 1 at the collection timeout instead of waiting forever.
+                let outlier = o.e_v.map_or(true, |e| norm(&e) > self.cfg.outlier_bound);
                 if outlier {
                     self.samples.clear();
                     self.enter(Phase::Collecting, o.utime);
@@ -241,16 +264,16 @@ impl Learning {
             Phase::Training | Phase::Decided => Ok(None),
             Phase::Evaluating => {
                 if let Some(e) = o.e_v {
-                    self.eval_sum += norm(&e);
-                    self.eval_n += 1;
+                    self.eval_errors.push(norm(&e));
                 }
-                if elapsed >= self.cfg.eval_time {
-                    let mean = if self.eval_n == 0 {
-                        f64::INFINITY
-                    } else {
-                        self.eval_sum / self.eval_n as f64
-                    };
-                    if mean > self.cfg.error_bound {
+                let seen_enough = self.eval_errors.len() >= self.cfg.eval_min_samples;
+                if (elapsed >= self.cfg.eval_time && seen_enough)
+                    || elapsed >= self.cfg.eval_timeout
+                {
+                    // The median: a few frames where perception's blob is the forearm, not
+                    // the hand, must not decide whether the model predicts what is seen.
+                    let error = median(&mut self.eval_errors).unwrap_or(f64::INFINITY);
+                    if error > self.cfg.error_bound {
                         self.decide(Verdict::Other, Reason::ModelErrorHigh, o.utime);
                     } else {
                         self.evidence = Evidence::new(self.cfg.clone());
@@ -309,8 +332,7 @@ impl Learning {
         if fit_error > self.cfg.error_bound {
             self.decide(Verdict::Other, Reason::ModelErrorHigh, utime);
         } else {
-            self.eval_sum = 0.0;
-            self.eval_n = 0;
+            self.eval_errors.clear();
             self.enter(Phase::Evaluating, utime);
         }
         Ok(())

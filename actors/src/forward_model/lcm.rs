@@ -14,6 +14,8 @@ pub struct TrainingInfo {
     pub num_samples: i32,
     pub epochs: i32,
     pub final_nll: f64,
+    /// Mean |s_v − g(q)| over the training set, normalised image units.
+    pub fit_error: f64,
 }
 
 impl Mdn {
@@ -36,6 +38,8 @@ impl Mdn {
             num_samples: info.num_samples,
             epochs: info.epochs,
             final_nll: info.final_nll,
+            fit_error: info.fit_error,
+            error: String::new(),
         }
     }
 
@@ -75,6 +79,7 @@ impl Mdn {
                 num_samples: m.num_samples,
                 epochs: m.epochs,
                 final_nll: m.final_nll,
+                fit_error: m.fit_error,
             },
         ))
     }

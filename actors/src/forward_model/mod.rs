@@ -15,4 +15,4 @@ pub mod train;
 
 pub use error::MdnError;
 pub use network::{Mdn, Mixture, Prediction, HIDDEN, INPUTS, KERNELS, OUTPUTS, OUT_ROWS};
-pub use train::{fit, MdnConfig, TrainReport};
+pub use train::{fit, fit_error, MdnConfig, TrainReport};

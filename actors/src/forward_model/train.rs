@@ -54,6 +54,22 @@ pub struct TrainReport {
     pub final_nll: f64,
 }
 
+/// The fit error of Sec. 3 (Fig. 4): the mean distance |s_v − g(q)| between each training
+/// sample's hand and the model's prediction for its joints, normalised image units (×640 for
+/// pixels across). NaN for an empty set.
+pub fn fit_error(mdn: &Mdn, inputs: &[[f64; INPUTS]], targets: &[[f64; OUTPUTS]]) -> f64 {
+    let n = inputs.len().min(targets.len());
+    let sum: f64 = inputs
+        .iter()
+        .zip(targets)
+        .map(|(x, y)| {
+            let (g, _, _) = mdn.g(x);
+            (y[0] - g[0]).hypot(y[1] - g[1])
+        })
+        .sum();
+    sum / n as f64
+}
+
 /// Trains an MDN on `inputs` (joints μ) -> `targets` (normalised image positions).
 pub fn fit(
     inputs: &[[f64; INPUTS]],

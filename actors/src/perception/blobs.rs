@@ -1,5 +1,7 @@
-//! Connected components of the moving-pixel mask (two-pass labelling with union-find), and
-//! per-component statistics: pixel count, centroid, mean flow, bounding box.
+//! Connected components of the moving-pixel mask (one pass with union-find over provisional
+//! labels, keeping only the previous row's labels), and per-component statistics: pixel count,
+//! centroid, mean flow, bounding box (gathered per provisional label, then merged into the
+//! roots).
 
 /// One connected blob of moving pixels, in pixels.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -14,7 +16,7 @@ pub struct Blob {
     pub bbox: [u32; 4],
 }
 
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 struct Acc {
     n: usize,
     sx: f64,
@@ -24,10 +26,53 @@ struct Acc {
     bbox: [u32; 4],
 }
 
+impl Acc {
+    fn pixel(x: u32, y: u32) -> Self {
+        Self {
+            n: 0,
+            sx: 0.0,
+            sy: 0.0,
+            su: 0.0,
+            sv: 0.0,
+            bbox: [x, y, x, y],
+        }
+    }
+
+    fn add(&mut self, x: u32, y: u32, u: f32, v: f32) {
+        self.n += 1;
+        self.sx += f64::from(x);
+        self.sy += f64::from(y);
+        self.su += f64::from(u);
+        self.sv += f64::from(v);
+        self.bbox = [
+            self.bbox[0].min(x),
+            self.bbox[1].min(y),
+            self.bbox[2].max(x),
+            self.bbox[3].max(y),
+        ];
+    }
+
+    fn merge(&mut self, o: &Acc) {
+        self.n += o.n;
+        self.sx += o.sx;
+        self.sy += o.sy;
+        self.su += o.su;
+        self.sv += o.sv;
+        self.bbox = [
+            self.bbox[0].min(o.bbox[0]),
+            self.bbox[1].min(o.bbox[1]),
+            self.bbox[2].max(o.bbox[2]),
+            self.bbox[3].max(o.bbox[3]),
+        ];
+    }
+}
+
 /// The labeller and its buffers (reused between frames).
 #[derive(Debug, Clone, Default)]
 pub struct Components {
-    labels: Vec<u32>,
+    /// Provisional labels of the previous and the current row.
+    prev_row: Vec<u32>,
+    row: Vec<u32>,
     parent: Vec<u32>,
     acc: Vec<Acc>,
     blobs: Vec<Blob>,
@@ -66,13 +111,18 @@ impl Components {
         eight: bool,
         min_pixels: usize,
     ) -> &[Blob] {
-        self.labels.clear();
-        self.labels.resize(width * height, NONE);
+        self.prev_row.clear();
+        self.prev_row.resize(width, NONE);
+        self.row.clear();
+        self.row.resize(width, NONE);
         self.parent.clear();
+        self.acc.clear();
         for y in 0..height {
+            let m = &mask[y * width..][..width];
+            let (u, v) = (&dx[y * width..][..width], &dy[y * width..][..width]);
             for x in 0..width {
-                let i = y * width + x;
-                if !mask[i] {
+                if !m[x] {
+                    self.row[x] = NONE;
                     continue;
                 }
                 let mut l = NONE;
@@ -82,54 +132,38 @@ impl Components {
                     }
                 };
                 if x > 0 {
-                    join(&mut l, self.labels[i - 1], &mut self.parent);
+                    join(&mut l, self.row[x - 1], &mut self.parent);
                 }
                 if y > 0 {
-                    let up = i - width;
-                    join(&mut l, self.labels[up], &mut self.parent);
+                    join(&mut l, self.prev_row[x], &mut self.parent);
                     if eight {
                         if x > 0 {
-                            join(&mut l, self.labels[up - 1], &mut self.parent);
+                            join(&mut l, self.prev_row[x - 1], &mut self.parent);
                         }
                         if x + 1 < width {
-                            join(&mut l, self.labels[up + 1], &mut self.parent);
+                            join(&mut l, self.prev_row[x + 1], &mut self.parent);
                         }
                     }
                 }
+                let (xu, yu) = (x as u32, y as u32);
                 if l == NONE {
                     l = self.parent.len() as u32;
                     self.parent.push(l);
+                    self.acc.push(Acc::pixel(xu, yu));
                 }
-                self.labels[i] = l;
+                self.row[x] = l;
+                self.acc[l as usize].add(xu, yu, u[x], v[x]);
             }
+            std::mem::swap(&mut self.prev_row, &mut self.row);
         }
-        self.acc.clear();
-        self.acc.resize(self.parent.len(), Acc::default());
-        for y in 0..height {
-            for x in 0..width {
-                let i = y * width + x;
-                let l = self.labels[i];
-                if l == NONE {
-                    continue;
-                }
-                let r = find(&mut self.parent, l) as usize;
-                let a = &mut self.acc[r];
-                let (xu, yu) = (x as u32, y as u32);
-                if a.n == 0 {
-                    a.bbox = [xu, yu, xu, yu];
-                } else {
-                    a.bbox = [
-                        a.bbox[0].min(xu),
-                        a.bbox[1].min(yu),
-                        a.bbox[2].max(xu),
-                        a.bbox[3].max(yu),
-                    ];
-                }
-                a.n += 1;
-                a.sx += x as f64;
-                a.sy += y as f64;
-                a.su += f64::from(dx[i]);
-                a.sv += f64::from(dy[i]);
+        // Every provisional label's statistics into its root (a root is its set's smallest
+        // label, so a root's own entry is never moved).
+        for l in 0..self.parent.len() {
+            let r = find(&mut self.parent, l as u32) as usize;
+            if r != l {
+                let a = self.acc[l];
+                self.acc[r].merge(&a);
+                self.acc[l].n = 0;
             }
         }
         self.blobs.clear();
@@ -194,6 +228,105 @@ mod tests {
         assert_eq!(b8.iter().map(|b| b.pixels).collect::<Vec<_>>(), vec![8, 2]);
         assert_eq!(b8[1].bbox, [6, 1, 7, 2]);
         assert_eq!(c.label(&m, &z, &z, w, h, true, 3).len(), 1);
+    }
+
+    /// Components by flood fill, pixel by pixel: (pixels, bbox, centroid x 1000, mean dx x 1000).
+    fn flood(
+        m: &[bool],
+        dx: &[f32],
+        w: usize,
+        h: usize,
+        eight: bool,
+    ) -> Vec<(usize, [u32; 4], [i64; 3])> {
+        let mut seen = vec![false; w * h];
+        let mut out = Vec::new();
+        for s in 0..w * h {
+            if !m[s] || seen[s] {
+                continue;
+            }
+            seen[s] = true;
+            let (mut stack, mut px) = (vec![s], Vec::new());
+            while let Some(i) = stack.pop() {
+                px.push(i);
+                let (x, y) = ((i % w) as isize, (i / w) as isize);
+                for (ox, oy) in [
+                    (-1, 0),
+                    (1, 0),
+                    (0, -1),
+                    (0, 1),
+                    (-1, -1),
+                    (1, -1),
+                    (-1, 1),
+                    (1, 1),
+                ]
+                .into_iter()
+                .take(if eight { 8 } else { 4 })
+                {
+                    let (nx, ny) = (x + ox, y + oy);
+                    if nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h {
+                        let j = ny as usize * w + nx as usize;
+                        if m[j] && !seen[j] {
+                            seen[j] = true;
+                            stack.push(j);
+                        }
+                    }
+                }
+            }
+            let n = px.len();
+            let xs = px.iter().map(|&i| (i % w) as u32);
+            let ys = px.iter().map(|&i| (i / w) as u32);
+            let bbox = [
+                xs.clone().min().unwrap(),
+                ys.clone().min().unwrap(),
+                xs.clone().max().unwrap(),
+                ys.clone().max().unwrap(),
+            ];
+            let c = |v: f64| (v / n as f64 * 1000.0).round() as i64;
+            let sx: f64 = xs.map(f64::from).sum();
+            let sy: f64 = ys.map(f64::from).sum();
+            let su: f64 = px.iter().map(|&i| f64::from(dx[i])).sum();
+            out.push((n, bbox, [c(sx), c(sy), c(su)]));
+        }
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn matches_a_flood_fill_on_random_masks() {
+        let (w, h) = (37, 23);
+        let mut state = 12345u64;
+        for density in [0.3, 0.45, 0.6] {
+            let m: Vec<bool> = (0..w * h)
+                .map(|_| {
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    ((state >> 33) as f64 / (1u64 << 31) as f64) < density
+                })
+                .collect();
+            let dx: Vec<f32> = (0..w * h).map(|i| (i % 7) as f32 - 3.0).collect();
+            for eight in [false, true] {
+                let mut c = Components::default();
+                let mut got: Vec<_> = c
+                    .label(&m, &dx, &dx, w, h, eight, 1)
+                    .iter()
+                    .map(|b| {
+                        let r = |v: f64| (v * 1000.0).round() as i64;
+                        (
+                            b.pixels,
+                            b.bbox,
+                            [r(b.centroid[0]), r(b.centroid[1]), r(b.mean_flow[0])],
+                        )
+                    })
+                    .collect();
+                got.sort();
+                assert_eq!(
+                    got,
+                    flood(&m, &dx, w, h, eight),
+                    "density {density} eight {eight}"
+                );
+            }
+        }
     }
 
     #[test]

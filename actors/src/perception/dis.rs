@@ -1,16 +1,25 @@
 //! Dense inverse search (Kroeger, Timofte, Dai, Van Gool, ECCV 2016): coarse-to-fine, per level
 //! (1) inverse-compositional Gauss-Newton search of each patch's translation, with the
-//! template's Hessian inverted once per patch, (2) spatial propagation by forward/backward
+//! template's Hessian inverted once per patch and each step damped by `descent_step` (as
+//! OpenCV's, see [`DisParams::descent_step`]), (2) spatial propagation by forward/backward
 //! sweeps, (3) densification: each pixel's flow is the average of the flows of the patches
-//! covering it, weighted by 1 / max(1, |photometric error|). The variational refinement of the
-//! paper is left out.
+//! covering it, weighted by 1 / max(1, |photometric error|), (4) the variational refinement
+//! of that dense flow (Sec. 2.3, see [`super::variational`]) on the levels up to
+//! `refinement.coarsest_level`, when its iterations are not 0. The finest level's flow is
+//! upsampled bilinearly to the frame.
 //!
 //! Convention (as `sim::flow`): the flow is given at the pixels of the *current* frame and is
 //! (current position − previous position). Internally the current frame is the template (its
 //! gradients and Hessians are computed once) and the previous frame is searched.
+//!
+//! Speed: the patch kernels are compiled for 8 px patches with constant loop lengths (other
+//! sizes take the same code with run-time lengths), warp and accumulate row by row with
+//! per-column sums, and the whole search has an AVX2 copy ([`super::simd`]). Single-threaded
+//! and deterministic.
 
 use super::params::DisParams;
 use super::pyramid::{Plane, Pyramid};
+use super::variational::VariationalRefinement;
 
 /// Per-patch template statistics: Σgx, Σgy and the inverse of the (mean-normalised) Hessian.
 #[derive(Debug, Clone, Copy, Default)]
@@ -39,7 +48,10 @@ pub struct DisFlow {
     acc_y: Vec<f32>,
     acc_w: Vec<f32>,
     scratch: Vec<f32>,
-    cols: Vec<(usize, usize, f32)>,
+    /// One output row of each component, before the expansion along x.
+    row_x: Vec<f32>,
+    row_y: Vec<f32>,
+    refinement: VariationalRefinement,
     width: usize,
     height: usize,
     /// Output: flow of the current frame, px (current − previous).
@@ -91,8 +103,27 @@ impl DisFlow {
 
     /// Computes the flow from `prev` to `cur`. `cur` must have gradients for levels
     /// `finest_scale..levels`, both pyramids [`DisFlow::levels_for`] levels of the same size.
+    /// (The AVX2 copy when the CPU has it: the same results, see [`super::simd`].)
     pub fn compute(&mut self, cur: &Pyramid, prev: &Pyramid) {
-        let (w0, h0) = (cur.levels[0].width, cur.levels[0].height);
+        #[cfg(target_arch = "x86_64")]
+        if super::simd::avx2() {
+            // SAFETY: the CPU supports AVX2 (checked at run time just above).
+            unsafe { self.compute_avx2(cur, prev) };
+            return;
+        }
+        self.compute_impl(cur, prev);
+    }
+
+    /// [`DisFlow::compute`] compiled with AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn compute_avx2(&mut self, cur: &Pyramid, prev: &Pyramid) {
+        self.compute_impl(cur, prev);
+    }
+
+    #[inline(always)]
+    fn compute_impl(&mut self, cur: &Pyramid, prev: &Pyramid) {
+        let (w0, h0) = (cur.width, cur.height);
         let (_, coarsest) = self.levels_for(w0, h0);
         let finest = self.params.finest_scale;
         self.level_ux.resize_with(coarsest + 1, Plane::default);
@@ -100,13 +131,20 @@ impl DisFlow {
         let ps = self.params.patch_size;
         self.scratch.resize(ps * ps, 0.0);
         for l in (finest..=coarsest).rev() {
-            self.level(cur, prev, l, l == coarsest);
+            // OpenCV's (and every preset's) 8 px patches get loops of constant length.
+            if ps == PS_FIXED {
+                self.level::<PS_FIXED>(cur, prev, l, l == coarsest);
+            } else {
+                self.level::<0>(cur, prev, l, l == coarsest);
+            }
         }
         self.upsample_output(w0, h0, finest);
     }
 
-    /// One pyramid level: patch search then densification into `level_u*[l]`.
-    fn level(&mut self, cur: &Pyramid, prev: &Pyramid, l: usize, coarsest: bool) {
+    /// One pyramid level: patch search, densification into `level_u*[l]`, refinement. `N`: the
+    /// patch size if it is known at compile time, else 0.
+    #[inline(always)]
+    fn level<const N: usize>(&mut self, cur: &Pyramid, prev: &Pyramid, l: usize, coarsest: bool) {
         let p = self.params;
         let ps = p.patch_size;
         let (t, gx, gy, img) = (&cur.levels[l], &cur.gx[l], &cur.gy[l], &prev.levels[l]);
@@ -153,6 +191,7 @@ impl DisFlow {
             ps,
             mean: p.mean_normalization,
             min_update2: p.min_update * p.min_update,
+            step: p.descent_step,
         };
         for k in 0..nx * ny {
             let (i, j) = (k % nx, k / nx);
@@ -168,14 +207,13 @@ impl DisFlow {
                     nc += 1;
                 }
             }
-            (self.patch_u[k], self.patch_ssd[k]) = ctx.search(
+            (self.patch_u[k], self.patch_ssd[k]) = ctx.search::<N>(
                 self.xs[i],
                 self.ys[j],
                 &cands[..nc],
                 None,
                 &self.stats[k],
                 it1,
-                &mut self.scratch,
             );
         }
         if p.spatial_propagation {
@@ -191,14 +229,13 @@ impl DisFlow {
                     cands[nc] = self.patch_u[k + nx];
                     nc += 1;
                 }
-                (self.patch_u[k], self.patch_ssd[k]) = ctx.search(
+                (self.patch_u[k], self.patch_ssd[k]) = ctx.search::<N>(
                     self.xs[i],
                     self.ys[j],
                     &cands[..nc],
                     Some(self.patch_ssd[k]),
                     &self.stats[k],
                     it2,
-                    &mut self.scratch,
                 );
             }
         }
@@ -213,27 +250,24 @@ impl DisFlow {
         for (j, &py) in self.ys.iter().enumerate() {
             for (i, &px) in self.xs.iter().enumerate() {
                 let u = self.patch_u[j * nx + i];
-                warp_patch(img, px, py, ps, u, &mut self.scratch);
-                let mut md = 0.0;
-                if p.mean_normalization {
-                    let mut s = 0.0;
-                    for r in 0..ps {
-                        let trow = &t.data[(py + r) * w + px..][..ps];
-                        for (c, tv) in trow.iter().enumerate() {
-                            s += self.scratch[r * ps + c] - tv;
-                        }
+                // The patch's photometric errors (kept: the weights need their mean first).
+                let mut sd = 0.0;
+                ctx.rows::<N>(px, py, u, |r, warped, trow| {
+                    let d = &mut self.scratch[r * ps..][..ps];
+                    for c in 0..ps {
+                        d[c] = warped[c] - trow[c];
                     }
-                    md = s / n;
-                }
+                    sd += d.iter().sum::<f32>();
+                });
+                let md = if p.mean_normalization { sd / n } else { 0.0 };
                 for r in 0..ps {
                     let o = (py + r) * w + px;
-                    let trow = &t.data[o..o + ps];
+                    let d = &self.scratch[r * ps..][..ps];
                     let ax = &mut self.acc_x[o..o + ps];
                     let ay = &mut self.acc_y[o..o + ps];
                     let aw = &mut self.acc_w[o..o + ps];
                     for c in 0..ps {
-                        let d = self.scratch[r * ps + c] - trow[c] - md;
-                        let wt = 1.0 / d.abs().max(1.0);
+                        let wt = 1.0 / (d[c] - md).abs().max(1.0);
                         ax[c] += wt * u[0];
                         ay[c] += wt * u[1];
                         aw[c] += wt;
@@ -251,40 +285,99 @@ impl DisFlow {
             ux.data[q] = self.acc_x[q] * inv;
             uy.data[q] = self.acc_y[q] * inv;
         }
+        if l <= p.refinement.coarsest_level {
+            self.refinement
+                .refine_unchecked(&p.refinement, t, img, ux, uy);
+        }
     }
 
     /// Bilinear upsampling of level `finest`'s flow to `w0` x `h0`, scaled and negated into
-    /// the (current − previous) convention.
+    /// the (current − previous) convention: each output row is the vertical interpolation of
+    /// two source rows (into `row_x`, `row_y`), then expanded along x.
+    #[inline(always)]
     fn upsample_output(&mut self, w0: usize, h0: usize, finest: usize) {
         self.width = w0;
         self.height = h0;
         self.dx.resize(w0 * h0, 0.0);
         self.dy.resize(w0 * h0, 0.0);
         let (ux, uy) = (&self.level_ux[finest], &self.level_uy[finest]);
-        let s = (1usize << finest) as f32;
-        let inv = 1.0 / s;
+        let s = 1usize << finest;
+        let inv = 1.0 / s as f32;
         let (w, h) = (ux.width, ux.height);
-        self.cols.clear();
-        for x in 0..w0 {
-            self.cols.push(axis((x as f32 + 0.5) * inv - 0.5, w));
-        }
+        self.row_x.resize(w, 0.0);
+        self.row_y.resize(w, 0.0);
         for y in 0..h0 {
             let (y0, y1, fy) = axis((y as f32 + 0.5) * inv - 0.5, h);
-            let (ax0, ax1) = (&ux.data[y0 * w..][..w], &ux.data[y1 * w..][..w]);
-            let (ay0, ay1) = (&uy.data[y0 * w..][..w], &uy.data[y1 * w..][..w]);
-            let ox = &mut self.dx[y * w0..][..w0];
-            let oy = &mut self.dy[y * w0..][..w0];
-            for (x, &(x0, x1, fx)) in self.cols.iter().enumerate() {
-                let top = ax0[x0] + fx * (ax0[x1] - ax0[x0]);
-                let bot = ax1[x0] + fx * (ax1[x1] - ax1[x0]);
-                ox[x] = -s * (top + fy * (bot - top));
-                let top = ay0[x0] + fx * (ay0[x1] - ay0[x0]);
-                let bot = ay1[x0] + fx * (ay1[x1] - ay1[x0]);
-                oy[x] = -s * (top + fy * (bot - top));
+            for (src, row) in [(ux, &mut self.row_x), (uy, &mut self.row_y)] {
+                let (a, b) = (&src.data[y0 * w..][..w], &src.data[y1 * w..][..w]);
+                for ((r, &a), &b) in row.iter_mut().zip(a).zip(b) {
+                    *r = -(s as f32) * (a + fy * (b - a));
+                }
             }
+            expand(&self.row_x, &mut self.dx[y * w0..][..w0], s);
+            expand(&self.row_y, &mut self.dy[y * w0..][..w0], s);
         }
     }
 }
+
+/// Linear interpolation of `src` (one value per `s` output pixels, sample centres aligned as
+/// in `cv::resize`) onto `out`, clamped at the ends.
+#[inline(always)]
+fn expand(src: &[f32], out: &mut [f32], s: usize) {
+    let w = src.len();
+    let inv = 1.0 / s as f32;
+    let generic = |x: usize| {
+        let (x0, x1, f) = axis((x as f32 + 0.5) * inv - 0.5, w);
+        src[x0] + f * (src[x1] - src[x0])
+    };
+    if !(w >= 3 && out.len() >= w * s && matches!(s, 2 | 4 | 8)) {
+        for (x, o) in out.iter_mut().enumerate() {
+            *o = generic(x);
+        }
+        return;
+    }
+    match s {
+        2 => expand_fixed::<2>(src, out),
+        4 => expand_fixed::<4>(src, out),
+        _ => expand_fixed::<8>(src, out),
+    }
+    // The first and last source intervals (clamped there), and any columns past w s.
+    for x in (0..s).chain((w - 1) * s..out.len()) {
+        out[x] = generic(x);
+    }
+}
+
+/// The outputs `S..(w − 1) S` of [`expand`]: output `m S + j` mixes the same two neighbours
+/// of `src[m]` with the same weight for every `m` (no per-pixel lookups).
+#[inline(always)]
+fn expand_fixed<const S: usize>(src: &[f32], out: &mut [f32]) {
+    let w = src.len();
+    // Output j of a block sits at m + d, d = (j + 0.5) / S − 0.5 in (−0.5, 0.5).
+    let mut left = [false; S];
+    let mut f = [0.0f32; S];
+    for j in 0..S {
+        let d = (j as f32 + 0.5) / S as f32 - 0.5;
+        left[j] = d < 0.0;
+        f[j] = if d < 0.0 { 1.0 + d } else { d };
+    }
+    for m in 1..w - 1 {
+        let (a, b, c) = (src[m - 1], src[m], src[m + 1]);
+        let o = &mut out[m * S..][..S];
+        for j in 0..S {
+            o[j] = if left[j] {
+                a + f[j] * (b - a)
+            } else {
+                b + f[j] * (c - b)
+            };
+        }
+    }
+}
+
+/// The patch size whose kernels are compiled with constant loop lengths.
+const PS_FIXED: usize = 8;
+
+/// The largest patch side (see [`DisParams::validate`]).
+const PS_MAX: usize = 64;
 
 /// The read-only inputs of one level's patch search.
 struct Ctx<'a> {
@@ -295,23 +388,96 @@ struct Ctx<'a> {
     ps: usize,
     mean: bool,
     min_update2: f32,
+    step: f32,
 }
 
 impl Ctx<'_> {
+    /// The patch side: `N` when known at compile time.
+    #[inline(always)]
+    fn size<const N: usize>(&self) -> usize {
+        if N > 0 {
+            N
+        } else {
+            self.ps
+        }
+    }
+
+    /// Calls `f(r, warped, template)` for each row `r` of the patch at (px, py): the searched
+    /// image's row sampled bilinearly at (px, py) + u (clamped to the border), and the
+    /// template's row. The fractional offset is the same for the whole patch, so the inner
+    /// loop has fixed weights.
+    #[inline(always)]
+    fn rows<const N: usize>(
+        &self,
+        px: usize,
+        py: usize,
+        u: [f32; 2],
+        mut f: impl FnMut(usize, &[f32], &[f32]),
+    ) {
+        let ps = self.size::<N>();
+        let (img, w) = (self.img, self.t.width);
+        let (x, y) = (px as f32 + u[0], py as f32 + u[1]);
+        let mut row = [0.0f32; PS_MAX];
+        if !(x.is_finite() && y.is_finite()) {
+            for r in 0..ps {
+                f(r, &row[..ps], &self.t.data[(py + r) * w + px..][..ps]);
+            }
+            return;
+        }
+        let (ix, iy) = (floor(x), floor(y));
+        let (fx, fy) = (x - ix as f32, y - iy as f32);
+        let (w00, w01, w10, w11) = (
+            (1.0 - fx) * (1.0 - fy),
+            fx * (1.0 - fy),
+            (1.0 - fx) * fy,
+            fx * fy,
+        );
+        let (iw, ih) = (img.width as isize, img.height as isize);
+        let inside = ix >= 0 && iy >= 0 && ix + (ps as isize) < iw && iy + (ps as isize) < ih;
+        for r in 0..ps {
+            let out = &mut row[..ps];
+            if inside {
+                let o = (iy as usize + r) * img.width + ix as usize;
+                let a = &img.data[o..][..ps + 1];
+                let b = &img.data[o + img.width..][..ps + 1];
+                for c in 0..ps {
+                    out[c] = w00 * a[c] + w01 * a[c + 1] + w10 * b[c] + w11 * b[c + 1];
+                }
+            } else {
+                let yy = iy + r as isize;
+                for (c, o) in out.iter_mut().enumerate() {
+                    let xx = ix + c as isize;
+                    *o = w00 * img.at_clamped(xx, yy)
+                        + w01 * img.at_clamped(xx + 1, yy)
+                        + w10 * img.at_clamped(xx, yy + 1)
+                        + w11 * img.at_clamped(xx + 1, yy + 1);
+                }
+            }
+            f(r, &row[..ps], &self.t.data[(py + r) * w + px..][..ps]);
+        }
+    }
+
     /// The (mean-normalised) SSD between the template patch at (px, py) and the searched
     /// image at (px, py) + u.
-    fn ssd(&self, px: usize, py: usize, u: [f32; 2], scratch: &mut [f32]) -> f32 {
-        let ps = self.ps;
-        warp_patch(self.img, px, py, ps, u, scratch);
-        let (mut s, mut s2) = (0.0f32, 0.0f32);
-        for r in 0..ps {
-            let trow = &self.t.data[(py + r) * self.t.width + px..][..ps];
-            for (c, tv) in trow.iter().enumerate() {
-                let d = scratch[r * ps + c] - tv;
-                s += d;
-                s2 += d * d;
-            }
-        }
+    #[inline(always)]
+    fn ssd<const N: usize>(&self, px: usize, py: usize, u: [f32; 2]) -> f32 {
+        let ps = self.size::<N>();
+        // Per-column sums (vectorisable), added up in column order at the end.
+        let (mut s, mut s2) = ([0.0f32; PS_MAX], [0.0f32; PS_MAX]);
+        self.rows::<N>(
+            px,
+            py,
+            u,
+            #[inline(always)]
+            |_, warped, trow| {
+                for c in 0..ps {
+                    let d = warped[c] - trow[c];
+                    s[c] += d;
+                    s2[c] += d * d;
+                }
+            },
+        );
+        let (s, s2) = (sum(&s[..ps]), sum(&s2[..ps]));
         if self.mean {
             s2 - s * s / (ps * ps) as f32
         } else {
@@ -320,11 +486,11 @@ impl Ctx<'_> {
     }
 
     /// Best of `cands` by SSD (`first_ssd`: the first one's, if known), refined by `iters`
-    /// inverse-compositional Gauss-Newton steps; the refined flow is kept only if its SSD is
-    /// not worse than the start's and it stayed within a patch size of it. Returns the flow
-    /// and its SSD.
-    #[allow(clippy::too_many_arguments)]
-    fn search(
+    /// (damped) inverse-compositional Gauss-Newton steps; the refined flow is kept only if its
+    /// SSD is not worse than the start's and it stayed within a patch size of it. Returns the
+    /// flow and its SSD.
+    #[inline(always)]
+    fn search<const N: usize>(
         &self,
         px: usize,
         py: usize,
@@ -332,18 +498,17 @@ impl Ctx<'_> {
         first_ssd: Option<f32>,
         st: &PatchStats,
         iters: usize,
-        scratch: &mut [f32],
     ) -> ([f32; 2], f32) {
         let mut best = cands[0];
         let mut best_ssd = match first_ssd {
             Some(e) => e,
-            None => self.ssd(px, py, best, scratch),
+            None => self.ssd::<N>(px, py, best),
         };
         for (k, &c) in cands.iter().enumerate().skip(1) {
             if cands[..k].contains(&c) {
                 continue;
             }
-            let e = self.ssd(px, py, c, scratch);
+            let e = self.ssd::<N>(px, py, c);
             if e < best_ssd {
                 best = c;
                 best_ssd = e;
@@ -352,33 +517,36 @@ impl Ctx<'_> {
         if iters == 0 {
             return (best, best_ssd);
         }
-        let ps = self.ps;
+        let ps = self.size::<N>();
         let n = (ps * ps) as f32;
         let w = self.t.width;
         let mut u = best;
         for _ in 0..iters {
-            warp_patch(self.img, px, py, ps, u, scratch);
-            let (mut sd, mut bx, mut by) = (0.0f32, 0.0f32, 0.0f32);
-            for r in 0..ps {
-                let o = (py + r) * w + px;
-                let trow = &self.t.data[o..o + ps];
-                let gxr = &self.gx.data[o..o + ps];
-                let gyr = &self.gy.data[o..o + ps];
-                let srow = &scratch[r * ps..][..ps];
-                for c in 0..ps {
-                    let d = srow[c] - trow[c];
-                    sd += d;
-                    bx += gxr[c] * d;
-                    by += gyr[c] * d;
-                }
-            }
+            let (mut sd, mut bx, mut by) = ([0.0f32; PS_MAX], [0.0f32; PS_MAX], [0.0f32; PS_MAX]);
+            self.rows::<N>(
+                px,
+                py,
+                u,
+                #[inline(always)]
+                |r, warped, trow| {
+                    let o = (py + r) * w + px;
+                    let (gxr, gyr) = (&self.gx.data[o..][..ps], &self.gy.data[o..][..ps]);
+                    for c in 0..ps {
+                        let d = warped[c] - trow[c];
+                        sd[c] += d;
+                        bx[c] += gxr[c] * d;
+                        by[c] += gyr[c] * d;
+                    }
+                },
+            );
+            let (sd, mut bx, mut by) = (sum(&sd[..ps]), sum(&bx[..ps]), sum(&by[..ps]));
             if self.mean {
                 let md = sd / n;
                 bx -= st.sum_gx * md;
                 by -= st.sum_gy * md;
             }
-            let dux = st.ixx * bx + st.ixy * by;
-            let duy = st.ixy * bx + st.iyy * by;
+            let dux = self.step * (st.ixx * bx + st.ixy * by);
+            let duy = self.step * (st.ixy * bx + st.iyy * by);
             u = [u[0] - dux, u[1] - duy];
             if dux * dux + duy * duy < self.min_update2 {
                 break;
@@ -388,7 +556,7 @@ impl Ctx<'_> {
         if moved.is_nan() || moved > (ps * ps) as f32 {
             return (best, best_ssd);
         }
-        let e = self.ssd(px, py, u, scratch);
+        let e = self.ssd::<N>(px, py, u);
         if e <= best_ssd {
             (u, e)
         } else {
@@ -397,8 +565,26 @@ impl Ctx<'_> {
     }
 }
 
+/// Σ `v`, in order.
+#[inline(always)]
+fn sum(v: &[f32]) -> f32 {
+    v.iter().fold(0.0, |a, &b| a + b)
+}
+
+/// ⌊x⌋ of a finite `x` (saturating far outside the image), without a libm call.
+#[inline(always)]
+fn floor(x: f32) -> isize {
+    let i = x as isize;
+    if (i as f32) > x {
+        i - 1
+    } else {
+        i
+    }
+}
+
 /// Template statistics of the patch at (px, py): Σg and the inverse (mean-normalised)
 /// Hessian, regularised so flat patches do not move.
+#[inline(always)]
 fn patch_stats(
     gx: &Plane,
     gy: &Plane,
@@ -453,7 +639,7 @@ fn grid(len: usize, ps: usize, stride: usize, out: &mut Vec<usize>) {
 }
 
 /// Indices and weight of the linear interpolation at coordinate `v` on an axis of `len`.
-#[inline]
+#[inline(always)]
 fn axis(v: f32, len: usize) -> (usize, usize, f32) {
     let v = v.clamp(0.0, (len - 1) as f32);
     let i0 = v.floor() as usize;
@@ -462,6 +648,7 @@ fn axis(v: f32, len: usize) -> (usize, usize, f32) {
 }
 
 /// Bilinear sample of `p` at (x, y), clamped to the border.
+#[inline(always)]
 pub fn bilinear(p: &Plane, x: f32, y: f32) -> f32 {
     let (x0, x1, fx) = axis(x, p.width);
     let (y0, y1, fy) = axis(y, p.height);
@@ -471,49 +658,55 @@ pub fn bilinear(p: &Plane, x: f32, y: f32) -> f32 {
     top + fy * (bot - top)
 }
 
-/// Samples the `ps` x `ps` patch of `img` at (px, py) + u bilinearly into `out` (row-major);
-/// the fractional offset is the same for every pixel, so the inner loop has fixed weights.
-fn warp_patch(img: &Plane, px: usize, py: usize, ps: usize, u: [f32; 2], out: &mut [f32]) {
-    let (x, y) = (px as f32 + u[0], py as f32 + u[1]);
-    let (fx0, fy0) = (x.floor(), y.floor());
-    let (fx, fy) = (x - fx0, y - fy0);
-    let (w00, w01, w10, w11) = (
-        (1.0 - fx) * (1.0 - fy),
-        fx * (1.0 - fy),
-        (1.0 - fx) * fy,
-        fx * fy,
-    );
-    let (ix, iy) = (fx0 as isize, fy0 as isize);
-    let (w, h) = (img.width as isize, img.height as isize);
-    if ix >= 0 && iy >= 0 && ix + (ps as isize) < w && iy + (ps as isize) < h {
-        let (ix, iy, w) = (ix as usize, iy as usize, img.width);
-        for r in 0..ps {
-            let a = &img.data[(iy + r) * w + ix..][..ps + 1];
-            let b = &img.data[(iy + r + 1) * w + ix..][..ps + 1];
-            let o = &mut out[r * ps..][..ps];
-            for c in 0..ps {
-                o[c] = w00 * a[c] + w01 * a[c + 1] + w10 * b[c] + w11 * b[c + 1];
-            }
-        }
-    } else if !(x.is_finite() && y.is_finite()) {
-        out[..ps * ps].fill(0.0);
-    } else {
-        for r in 0..ps {
-            let yy = iy + r as isize;
-            for c in 0..ps {
-                let xx = ix + c as isize;
-                out[r * ps + c] = w00 * img.at_clamped(xx, yy)
-                    + w01 * img.at_clamped(xx + 1, yy)
-                    + w10 * img.at_clamped(xx, yy + 1)
-                    + w11 * img.at_clamped(xx + 1, yy + 1);
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The AVX2 copy and the baseline one give the same flow, bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_and_baseline_agree_bit_for_bit() {
+        if !crate::perception::simd::avx2() {
+            return;
+        }
+        let (w, h) = (200u32, 150u32);
+        let frame = |t: f32| -> Vec<u8> {
+            (0..w * h)
+                .flat_map(|i| {
+                    let (x, y) = ((i % w) as f32 - t, (i / w) as f32 + 0.4 * t);
+                    let g = 128.0
+                        + 60.0 * (x / 5.0).sin() * (y / 7.0).cos()
+                        + 30.0 * ((x + y) / 11.0).sin();
+                    [g as u8, (g * 0.9) as u8, (255.0 - g) as u8]
+                })
+                .collect()
+        };
+        let (mut a, mut b) = (Pyramid::default(), Pyramid::default());
+        let enc = sim::image::Encoding::Rgb8;
+        for params in [
+            DisParams::default(),
+            DisParams::ultrafast(),
+            DisParams {
+                patch_size: 7,
+                ..DisParams::default()
+            },
+        ] {
+            let mut base = DisFlow::new(params);
+            let (levels, _) = base.levels_for(w as usize, h as usize);
+            a.build_from_frame(&frame(0.0), w, h, enc, levels, params.finest_scale)
+                .unwrap();
+            b.build_from_frame(&frame(2.3), w, h, enc, levels, params.finest_scale)
+                .unwrap();
+            let mut fast = base.clone();
+            base.compute_impl(&b, &a);
+            // SAFETY: AVX2 is present (checked above).
+            unsafe { fast.compute_avx2(&b, &a) };
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert!(base.dx().iter().any(|&v| v.abs() > 1.0));
+            assert_eq!(bits(base.dx()), bits(fast.dx()));
+            assert_eq!(bits(base.dy()), bits(fast.dy()));
+        }
+    }
 
     #[test]
     fn grid_covers_the_axis() {
@@ -527,20 +720,83 @@ mod tests {
     }
 
     #[test]
-    fn warp_by_whole_pixels_shifts() {
+    fn expansion_is_the_clamped_linear_interpolation() {
+        for (w, s, n) in [
+            (10, 4, 40),
+            (10, 4, 43),
+            (7, 2, 14),
+            (9, 8, 72),
+            (5, 3, 15),
+            (2, 4, 8),
+            (6, 1, 6),
+        ] {
+            let src: Vec<f32> = (0..w)
+                .map(|i| ((i * 7) % 5) as f32 - 0.3 * i as f32)
+                .collect();
+            let mut out = vec![f32::NAN; n];
+            expand(&src, &mut out, s);
+            for (x, &o) in out.iter().enumerate() {
+                let v = (x as f32 + 0.5) / s as f32 - 0.5;
+                let v = v.clamp(0.0, (w - 1) as f32);
+                let (i0, f) = (v.floor() as usize, v - v.floor());
+                let want = src[i0] + f * (src[(i0 + 1).min(w - 1)] - src[i0]);
+                assert!((o - want).abs() < 1e-5, "w {w} s {s} x {x}: {o} vs {want}");
+            }
+        }
+    }
+
+    #[test]
+    fn patch_rows_are_bilinear_and_clamped() {
         let mut p = Plane::default();
         p.resize(6, 6);
         for (i, v) in p.data.iter_mut().enumerate() {
             *v = i as f32;
         }
-        let mut out = [0.0; 4];
-        warp_patch(&p, 1, 1, 2, [1.0, 2.0], &mut out);
-        assert_eq!(out, [20.0, 21.0, 26.0, 27.0]);
-        warp_patch(&p, 1, 1, 2, [0.5, 0.0], &mut out);
-        assert_eq!(out, [7.5, 8.5, 13.5, 14.5]);
-        // Clamped at the border: x = -1 reads column 0.
-        warp_patch(&p, 0, 0, 2, [-1.0, 0.0], &mut out);
-        assert_eq!(out, [0.0, 0.0, 6.0, 6.0]);
+        let ctx = Ctx {
+            t: &p,
+            gx: &p,
+            gy: &p,
+            img: &p,
+            ps: 2,
+            mean: false,
+            min_update2: 0.0,
+            step: 1.0,
+        };
+        let rows = |px, py, u| {
+            let mut out = Vec::new();
+            ctx.rows::<0>(px, py, u, |_, warped, _| out.extend_from_slice(warped));
+            out
+        };
+        assert_eq!(rows(1, 1, [1.0, 2.0]), [20.0, 21.0, 26.0, 27.0]);
+        assert_eq!(rows(1, 1, [0.5, 0.0]), [7.5, 8.5, 13.5, 14.5]);
+        // Clamped at the border: x = -1 reads column 0; y = -0.5 half row 0, half row 0.
+        assert_eq!(rows(0, 0, [-1.0, 0.0]), [0.0, 0.0, 6.0, 6.0]);
+        assert_eq!(rows(0, 0, [0.0, -0.5]), [0.0, 1.0, 3.0, 4.0]);
+        // Far outside and non-finite: no panic.
+        assert_eq!(rows(0, 0, [1e9, -1e9]), [5.0, 5.0, 5.0, 5.0]);
+        assert_eq!(rows(0, 0, [f32::NAN, 0.0]), [0.0; 4]);
         assert!((bilinear(&p, 0.5, 0.5) - 3.5).abs() < 1e-6);
+        assert_eq!(
+            (floor(-0.5), floor(2.0), floor(2.7), floor(-3.0)),
+            (-1, 2, 2, -3)
+        );
+        // Lane-wise sums: the same SSD for the constant and the run-time patch size.
+        let big = Plane {
+            width: 20,
+            height: 20,
+            data: (0..400).map(|i| ((i * 37) % 23) as f32).collect(),
+        };
+        let c = Ctx {
+            t: &big,
+            gx: &big,
+            gy: &big,
+            img: &big,
+            ps: 8,
+            mean: true,
+            min_update2: 0.0,
+            step: 1.0,
+        };
+        let (a, b) = (c.ssd::<8>(3, 4, [0.3, -1.2]), c.ssd::<0>(3, 4, [0.3, -1.2]));
+        assert!(a > 0.0 && a.to_bits() == b.to_bits(), "{a} {b}");
     }
 }

@@ -1,7 +1,10 @@
 //! Grayscale conversion of interleaved 8-bit colour frames (ITU-R BT.601 luma, as OpenCV's
-//! `cvtColor(..., COLOR_RGB2GRAY)`: Y = 0.299 R + 0.587 G + 0.114 B).
+//! `cvtColor(..., COLOR_RGB2GRAY)`: Y = 0.299 R + 0.587 G + 0.114 B), at full resolution or
+//! averaged over 2^k x 2^k boxes (the pyramid level k directly, as OpenCV's DIS resizes the
+//! frame straight to its finest scale with `INTER_AREA`).
 
 use super::error::PerceptionError;
+use super::pyramid::Plane;
 use sim::image::Encoding;
 
 /// Parses a ROS/LCM encoding string: `rgb8` or `bgr8`.
@@ -44,6 +47,89 @@ pub fn to_gray(
     Ok(())
 }
 
+/// Writes into `out` the luma of the packed frame `data` averaged over boxes of
+/// 2^`shift` x 2^`shift` pixels: `(width >> shift)` x `(height >> shift)` values (the last
+/// rows and columns that do not fill a box are dropped, as repeated halving does). The sums
+/// are exact integers (the same fixed-point luma as [`to_gray`], which is linear: the box's
+/// 306 ΣR + 601 ΣG + 117 ΣB), scaled once: for shifts up to 3 the result is the exact mean of
+/// [`to_gray`]'s values, rounded once. `acc` is scratch. `shift` must be at most 8. (The AVX2
+/// copy when the CPU has it: the same results, see [`super::simd`].)
+pub fn to_gray_box(
+    data: &[u8],
+    width: u32,
+    height: u32,
+    encoding: Encoding,
+    shift: usize,
+    out: &mut Plane,
+    acc: &mut Vec<u16>,
+) -> Result<(), PerceptionError> {
+    #[cfg(target_arch = "x86_64")]
+    if super::simd::avx2() {
+        // SAFETY: the CPU supports AVX2 (checked at run time just above).
+        return unsafe { to_gray_box_avx2(data, width, height, encoding, shift, out, acc) };
+    }
+    to_gray_box_impl(data, width, height, encoding, shift, out, acc)
+}
+
+/// [`to_gray_box`] compiled with AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn to_gray_box_avx2(
+    data: &[u8],
+    width: u32,
+    height: u32,
+    encoding: Encoding,
+    shift: usize,
+    out: &mut Plane,
+    acc: &mut Vec<u16>,
+) -> Result<(), PerceptionError> {
+    to_gray_box_impl(data, width, height, encoding, shift, out, acc)
+}
+
+#[inline(always)]
+fn to_gray_box_impl(
+    data: &[u8],
+    width: u32,
+    height: u32,
+    encoding: Encoding,
+    shift: usize,
+    out: &mut Plane,
+    acc: &mut Vec<u16>,
+) -> Result<(), PerceptionError> {
+    check_frame(data, width, height)?;
+    let (w, h) = (width as usize, height as usize);
+    // Up to 256 rows of bytes fit a u16 sum.
+    let s = 1usize << shift.min(8);
+    let (ow, oh) = (w / s, h / s);
+    out.resize(ow, oh);
+    let used = 3 * ow * s;
+    acc.resize(used, 0);
+    // 1 / (1024 s²), a power of two: exact.
+    let scale = 1.0 / (1024.0 * (s * s) as f32);
+    let (r, b) = encoding.red_blue();
+    for oy in 0..oh {
+        acc.fill(0);
+        // The box's rows, byte by byte (channels still interleaved).
+        for iy in oy * s..(oy + 1) * s {
+            for (a, &v) in acc.iter_mut().zip(&data[3 * iy * w..][..used]) {
+                *a += u16::from(v);
+            }
+        }
+        let o = &mut out.data[oy * ow..][..ow];
+        for (v, block) in o.iter_mut().zip(acc.chunks_exact(3 * s)) {
+            let mut sum = [0u32; 3];
+            for px in block.chunks_exact(3) {
+                for (t, &c) in sum.iter_mut().zip(px) {
+                    *t += u32::from(c);
+                }
+            }
+            let y = 306 * sum[r] + 601 * sum[1] + 117 * sum[b];
+            *v = y as f32 * scale;
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,6 +151,62 @@ mod tests {
         );
         to_gray(&[255; 3], 1, 1, Encoding::Rgb8, &mut g).unwrap();
         assert_eq!(g[0], 255.0);
+    }
+
+    #[test]
+    fn box_luma_is_the_mean_of_the_pixels_luma() {
+        // 9 x 5 pixels, varied colours; boxes of 1, 2 and 4 (odd remainders dropped).
+        let data: Vec<u8> = (0..9 * 5 * 3)
+            .map(|i| ((i * 37 + i * i) % 256) as u8)
+            .collect();
+        let mut full = Vec::new();
+        to_gray(&data, 9, 5, Encoding::Bgr8, &mut full).unwrap();
+        let (mut out, mut acc) = (Plane::default(), Vec::new());
+        for shift in 0..3 {
+            to_gray_box(&data, 9, 5, Encoding::Bgr8, shift, &mut out, &mut acc).unwrap();
+            let s = 1 << shift;
+            assert_eq!((out.width, out.height), (9 / s, 5 / s));
+            for oy in 0..out.height {
+                for ox in 0..out.width {
+                    let mut m = 0.0f64;
+                    for y in oy * s..(oy + 1) * s {
+                        for x in ox * s..(ox + 1) * s {
+                            m += f64::from(full[y * 9 + x]);
+                        }
+                    }
+                    m /= (s * s) as f64;
+                    let got = f64::from(out.data[oy * out.width + ox]);
+                    assert!(
+                        (got - m).abs() < 1e-4,
+                        "shift {shift} ({ox}, {oy}): {got} vs {m}"
+                    );
+                }
+            }
+        }
+        assert!(matches!(
+            to_gray_box(&data, 9, 6, Encoding::Rgb8, 1, &mut out, &mut acc),
+            Err(PerceptionError::WrongLength { .. })
+        ));
+    }
+
+    /// The AVX2 copy and the baseline one give the same values, bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_and_baseline_agree_bit_for_bit() {
+        if !crate::perception::simd::avx2() {
+            return;
+        }
+        let data: Vec<u8> = (0..67 * 41 * 3)
+            .map(|i| ((i * 131 + i / 7) % 256) as u8)
+            .collect();
+        let (mut a, mut b, mut acc) = (Plane::default(), Plane::default(), Vec::new());
+        for shift in 0..4 {
+            to_gray_box_impl(&data, 67, 41, Encoding::Rgb8, shift, &mut a, &mut acc).unwrap();
+            // SAFETY: AVX2 is present (checked above).
+            unsafe { to_gray_box_avx2(&data, 67, 41, Encoding::Rgb8, shift, &mut b, &mut acc) }
+                .unwrap();
+            assert_eq!(a, b);
+        }
     }
 
     #[test]

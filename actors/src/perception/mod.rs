@@ -2,6 +2,7 @@
 //! mask, its blobs, and the features s_v and h.
 
 pub mod blobs;
+pub mod change;
 pub mod dis;
 pub mod error;
 pub mod features;
@@ -9,9 +10,11 @@ pub mod gray;
 pub mod histogram;
 pub mod params;
 pub mod pyramid;
+pub mod simd;
 pub mod stream;
+pub mod variational;
 
 pub use error::PerceptionError;
 pub use features::{BlobFeature, Features};
-pub use params::{DisParams, PerceptionParams};
+pub use params::{DisParams, PerceptionParams, VariationalParams};
 pub use stream::Perception;

@@ -2,10 +2,11 @@
 //! previous frame, moving-pixel mask (|flow| > threshold), connected components, features.
 
 use super::blobs::Components;
+use super::change::changed_cells;
 use super::dis::DisFlow;
 use super::error::PerceptionError;
 use super::features::{BlobFeature, Features};
-use super::gray::{check_frame, parse_encoding, to_gray};
+use super::gray::{check_frame, parse_encoding};
 use super::histogram::direction_histogram;
 use super::params::PerceptionParams;
 use super::pyramid::Pyramid;
@@ -19,6 +20,8 @@ pub struct Perception {
     prev: Pyramid,
     have_prev: bool,
     mask: Vec<bool>,
+    /// Cells of the finest flow level whose brightness changed ([`super::change`]).
+    changed: Vec<bool>,
     components: Components,
     features: Features,
 }
@@ -34,6 +37,7 @@ impl Perception {
             prev: Pyramid::default(),
             have_prev: false,
             mask: Vec::new(),
+            changed: Vec::new(),
             components: Components::default(),
             features: Features::default(),
         })
@@ -71,12 +75,14 @@ impl Perception {
         let encoding = parse_encoding(encoding)?;
         let (w, h) = (width as usize, height as usize);
         let (levels, _) = self.dis.levels_for(w, h);
-        self.cur.levels.resize_with(levels, Default::default);
-        let l0 = &mut self.cur.levels[0];
-        l0.width = w;
-        l0.height = h;
-        to_gray(data, width, height, encoding, &mut l0.data)?;
-        self.cur.build(levels, self.params.dis.finest_scale, true);
+        self.cur.build_from_frame(
+            data,
+            width,
+            height,
+            encoding,
+            levels,
+            self.params.dis.finest_scale,
+        )?;
         let out = if self.have_prev {
             self.dis.compute(&self.cur, &self.prev);
             self.segment();
@@ -118,6 +124,23 @@ impl Perception {
         self.mask.clear();
         self.mask
             .extend(dx.iter().zip(dy).map(|(u, v)| u * u + v * v > t2));
+        if p.change_threshold > 0.0 {
+            let level = p
+                .dis
+                .finest_scale
+                .min(self.cur.levels.len().saturating_sub(1));
+            let (cur, prev) = (&self.cur.levels[level], &self.prev.levels[level]);
+            changed_cells(cur, prev, p.change_threshold, &mut self.changed);
+            let (cw, ch) = (cur.width.max(1), cur.height.max(1));
+            for (i, m) in self.mask.iter_mut().enumerate() {
+                let (x, y) = ((i % w) >> level, (i / w) >> level);
+                *m &= self
+                    .changed
+                    .get(y.min(ch - 1) * cw + x.min(cw - 1))
+                    .copied()
+                    .unwrap_or(false);
+            }
+        }
         let (mut n, mut su, mut sv) = (0usize, 0.0f64, 0.0f64);
         for ((&m, &u), &v) in self.mask.iter().zip(dx).zip(dy) {
             if m {

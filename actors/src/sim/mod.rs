@@ -12,24 +12,33 @@
 //! joints, NaN) are counted and dropped; the previous command stays until the dead-man timeout.
 //!
 //! With `wave` set the arm follows the built-in wave and bus commands are only counted.
+//!
+//! A lock-step [`Barrier`] closes the loop through the whole pipeline: after publishing frame
+//! n the simulator waits until a message with `header.seq` ≥ n arrives on the barrier channel
+//! (`SELF_EVIDENCE`, the last stage), so every stage sees frame n before the world moves on,
+//! however long a stage takes (training the forward model). A barrier that does not open in
+//! time is counted and the run goes on.
 
 pub mod clock;
 pub mod command;
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::Instant;
 
 use bus::{Bus, BusError, BusExt, ChannelStats};
-use lcmtypes::selfother::{ActorStatus, ChannelCounters, Header, JointVelocityCmd};
+use lcmtypes::selfother::{ActorStatus, ChannelCounters, Header, JointVelocityCmd, SelfEvidence};
+use lcmtypes::{peek_fingerprint, peek_header, type_by_fingerprint};
 use sim::robot::CommandOutcome;
 use sim::scene::SceneError;
 use sim::{SceneConfig, Sim};
 
 pub use clock::{ClockMode, Pacer};
 
-use crate::channels::{ACTOR_STATUS, ARM_VELOCITY_CMD, CAMERA_RGB, JOINT_STATE, SIM_TRUTH};
+use crate::channels::{
+    ACTOR_STATUS, ARM_VELOCITY_CMD, CAMERA_RGB, JOINT_STATE, SELF_EVIDENCE, SIM_TRUTH,
+};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -40,6 +49,37 @@ pub struct SimNodeConfig {
     pub duration_s: Option<f64>,
     /// Follow the built-in wave instead of bus commands.
     pub wave: bool,
+    /// Lock-step only: after each frame, wait for the pipeline to answer it.
+    pub barrier: Option<Barrier>,
+    /// Before the first tick, wait until every actor named here has published an
+    /// `ACTOR_STATUS` (at most `start_timeout`), so a pipeline of processes sees frame 0.
+    pub start_after: Vec<String>,
+    pub start_timeout: std::time::Duration,
+    /// Stop this many sim seconds after a `SELF_EVIDENCE` with a verdict.
+    pub stop_after_verdict: Option<f64>,
+}
+
+impl SimNodeConfig {
+    /// Runs `scene` with `clock`, no barrier, nothing awaited, until stopped.
+    pub fn new(scene: SceneConfig, clock: ClockMode) -> Self {
+        Self {
+            scene,
+            clock,
+            duration_s: None,
+            wave: false,
+            barrier: None,
+            start_after: Vec::new(),
+            start_timeout: std::time::Duration::from_secs(30),
+            stop_after_verdict: None,
+        }
+    }
+}
+
+/// Wait after publishing frame n until a message with `header.seq` ≥ n comes on `channel`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Barrier {
+    pub channel: String,
+    pub timeout: std::time::Duration,
 }
 
 /// Why the node stopped early.
@@ -68,6 +108,8 @@ pub struct SimNodeReport {
     pub values_clamped: u64,
     /// Commands that did not decode.
     pub decode_errors: u64,
+    /// Lock-step barrier: frames the pipeline did not answer in time.
+    pub barrier_missing: u64,
 }
 
 impl std::fmt::Display for SimNodeReport {
@@ -75,7 +117,7 @@ impl std::fmt::Display for SimNodeReport {
         write!(
             f,
             "{} physics ticks, {} joint states, {} frames; commands applied {}, missing {}, \
-             stale {}, rejected {}, values clamped {}, decode errors {}",
+             stale {}, rejected {}, values clamped {}, decode errors {}, frames unanswered {}",
             self.physics_ticks,
             self.joint_states,
             self.frames,
@@ -84,7 +126,8 @@ impl std::fmt::Display for SimNodeReport {
             self.commands_stale,
             self.commands_rejected,
             self.values_clamped,
-            self.decode_errors
+            self.decode_errors,
+            self.barrier_missing
         )
     }
 }
@@ -94,6 +137,10 @@ struct Node<'a> {
     sim: Sim,
     config: SimNodeConfig,
     commands: Receiver<JointVelocityCmd>,
+    /// `header.seq` of each message on the barrier channel.
+    answers: Receiver<i64>,
+    /// utime of the first verdict on `SELF_EVIDENCE` (`i64::MAX`: none yet).
+    verdict: Arc<AtomicI64>,
     stats: Arc<ChannelStats>,
     report: SimNodeReport,
     control_tick: i64,
@@ -113,11 +160,47 @@ pub fn run(
         bus.subscribe_msg::<JointVelocityCmd, _>(ARM_VELOCITY_CMD, Arc::clone(&stats), move |m| {
             let _ = tx.send(m.msg);
         })?;
+    let (tx, answers) = mpsc::channel();
+    let _barrier = match &config.barrier {
+        Some(b) if matches!(config.clock, ClockMode::LockStep { .. }) => {
+            Some(bus.subscribe_bytes(
+                &b.channel,
+                Box::new(move |_: &Arc<str>, data: &[u8]| {
+                    // Only selfother messages count (garbage must not open the barrier).
+                    let known =
+                        peek_fingerprint(data).is_some_and(|f| type_by_fingerprint(f).is_some());
+                    if let Some((_, seq)) = peek_header(data).filter(|_| known) {
+                        let _ = tx.send(seq);
+                    }
+                }),
+            )?)
+        }
+        _ => None,
+    };
+    let verdict = Arc::new(AtomicI64::new(i64::MAX));
+    let _verdict = match config.stop_after_verdict {
+        Some(_) => {
+            let verdict = Arc::clone(&verdict);
+            Some(bus.subscribe_msg::<SelfEvidence, _>(
+                SELF_EVIDENCE,
+                Arc::clone(&stats),
+                move |m| {
+                    if m.msg.verdict != SelfEvidence::VERDICT_UNDECIDED {
+                        verdict.fetch_min(m.msg.header.utime, Ordering::Relaxed);
+                    }
+                },
+            )?)
+        }
+        None => None,
+    };
+    wait_for_actors(bus, &config.start_after, config.start_timeout, stop)?;
     let mut node = Node {
         bus,
         sim,
         config,
         commands,
+        answers,
+        verdict,
         stats,
         report: SimNodeReport::default(),
         control_tick: -1,
@@ -125,6 +208,40 @@ pub fn run(
     };
     node.run(stop)?;
     Ok(node.finish())
+}
+
+/// Waits until each of `actors` has published an `ACTOR_STATUS`, at most `timeout`.
+fn wait_for_actors(
+    bus: &dyn Bus,
+    actors: &[String],
+    timeout: std::time::Duration,
+    stop: &AtomicBool,
+) -> Result<(), SimNodeError> {
+    if actors.is_empty() {
+        return Ok(());
+    }
+    let (tx, seen) = mpsc::channel();
+    let _sub =
+        bus.subscribe_msg::<ActorStatus, _>(ACTOR_STATUS, ChannelStats::new(), move |m| {
+            let _ = tx.send(m.msg.actor);
+        })?;
+    let mut missing: Vec<&String> = actors.iter().collect();
+    let deadline = Instant::now() + timeout;
+    while !missing.is_empty() && !stop.load(Ordering::Relaxed) {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match seen.recv_timeout(left.min(std::time::Duration::from_millis(100))) {
+            Ok(actor) => missing.retain(|a| **a != actor),
+            Err(_) if left.is_zero() => {
+                tracing::warn!(
+                    ?missing,
+                    "these actors did not report within {timeout:?}; starting anyway"
+                );
+                return Ok(());
+            }
+            Err(_) => {}
+        }
+    }
+    Ok(())
 }
 
 impl Node<'_> {
@@ -144,6 +261,7 @@ impl Node<'_> {
         loop {
             if due.camera {
                 self.publish_frame()?;
+                self.await_barrier();
             }
             if due.joint_state {
                 self.publish_joint_state()?;
@@ -151,7 +269,7 @@ impl Node<'_> {
             if self.sim.tick() % status_every == 0 {
                 self.publish_status()?;
             }
-            if stop.load(Ordering::Relaxed) || self.sim.time() >= end {
+            if stop.load(Ordering::Relaxed) || self.sim.time() >= end || self.verdict_done() {
                 return Ok(());
             }
             self.apply_commands(due.joint_state);
@@ -173,6 +291,49 @@ impl Node<'_> {
         self.stats.published(SIM_TRUTH);
         self.report.frames += 1;
         Ok(())
+    }
+
+    /// Whether the verdict came long enough ago.
+    fn verdict_done(&self) -> bool {
+        let Some(tail) = self.config.stop_after_verdict else {
+            return false;
+        };
+        let at = self.verdict.load(Ordering::Relaxed);
+        at != i64::MAX && self.sim.utime() >= at.saturating_add((tail.max(0.0) * 1e6) as i64)
+    }
+
+    /// Lock-step with a barrier: waits until the pipeline has answered the frame just
+    /// published.
+    fn await_barrier(&mut self) {
+        let Some(barrier) = &self.config.barrier else {
+            return;
+        };
+        if !matches!(self.config.clock, ClockMode::LockStep { .. }) {
+            return;
+        }
+        let frame = self.sim.frames_rendered() as i64 - 1;
+        let deadline = Instant::now() + barrier.timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.answers.recv_timeout(left) {
+                Ok(seq) if seq >= frame => return,
+                Ok(_) => {}
+                Err(_) => {
+                    self.report.barrier_missing += 1;
+                    let n = self.report.barrier_missing;
+                    if n.is_power_of_two() {
+                        tracing::warn!(
+                            frame,
+                            missing = n,
+                            "no {} for this frame within {:?}; going on",
+                            barrier.channel,
+                            barrier.timeout
+                        );
+                    }
+                    return;
+                }
+            }
+        }
     }
 
     fn publish_joint_state(&mut self) -> Result<(), BusError> {

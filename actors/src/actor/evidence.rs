@@ -1,0 +1,326 @@
+//! The evidence actor (Sec. 2.3.4 and Alg. 1 lines 25-38): `BELIEF` n and `CONTINGENCY` n →
+//! one step of the learning state machine ([`Learning`]) → `SELF_EVIDENCE` n.
+//!
+//! When the machine asks for a training it publishes `TRAINING_SET` n and holds
+//! `SELF_EVIDENCE` n (and every later frame) until `MDN_MODEL` n answers; then it reports the
+//! training at frame n's time and goes on, so the outcome does not depend on how long the
+//! training took. While it waits, a forward-model actor that (re)starts — its first
+//! `ACTOR_STATUS` says `STATE_STARTING` — is sent the request again. If no model comes
+//! within [`MAX_HELD_FRAMES`] frames the training counts as failed.
+
+use std::collections::{BTreeMap, VecDeque};
+
+use lcmtypes::selfother::{ActorStatus, Belief, Contingency, MdnModel, SelfEvidence, TrainingSet};
+use lcmtypes::Message;
+
+use super::forward_model::ForwardModelNode;
+use super::node::{header, Node, NodeError, Outbox};
+use crate::channels::{ACTOR_STATUS, BELIEF, CONTINGENCY, MDN_MODEL, SELF_EVIDENCE, TRAINING_SET};
+use crate::evidence::{
+    EvidenceConfig, EvidenceError, Learning, Observation, Phase, Reason, Request, Sample, Verdict,
+};
+
+/// Frames held while the forward model trains (10 s at 30 Hz).
+pub const MAX_HELD_FRAMES: usize = 300;
+/// Unpaired beliefs or contingencies kept for the join.
+const MAX_UNPAIRED: usize = 64;
+
+/// A training on its way: the request and the frame it came from.
+struct Pending {
+    request: TrainingSet,
+    belief: Belief,
+    contingency: Contingency,
+}
+
+/// The evidence and learning state machine on the bus.
+pub struct EvidenceNode {
+    learning: Learning,
+    beliefs: BTreeMap<i64, Belief>,
+    contingencies: BTreeMap<i64, Contingency>,
+    pending: Option<Pending>,
+    held: VecDeque<(Belief, Contingency)>,
+    frames: u64,
+}
+
+impl EvidenceNode {
+    pub fn new(cfg: EvidenceConfig) -> Result<Self, EvidenceError> {
+        Ok(Self {
+            learning: Learning::new(cfg)?,
+            beliefs: BTreeMap::new(),
+            contingencies: BTreeMap::new(),
+            pending: None,
+            held: VecDeque::new(),
+            frames: 0,
+        })
+    }
+
+    /// The learning machine (tests, reports).
+    pub fn learning(&self) -> &Learning {
+        &self.learning
+    }
+
+    /// Pairs belief and contingency of the same frame; a frame whose partner never came is
+    /// dropped once a later frame pairs.
+    fn join(&mut self, out: &mut Outbox) -> Result<(), NodeError> {
+        let Some(seq) = self
+            .beliefs
+            .keys()
+            .rev()
+            .find(|s| self.contingencies.contains_key(s))
+            .copied()
+        else {
+            while self.beliefs.len() > MAX_UNPAIRED {
+                self.beliefs.pop_first();
+            }
+            while self.contingencies.len() > MAX_UNPAIRED {
+                self.contingencies.pop_first();
+            }
+            return Ok(());
+        };
+        let b = self.beliefs.remove(&seq).expect("found");
+        let c = self.contingencies.remove(&seq).expect("found");
+        self.beliefs = self.beliefs.split_off(&seq);
+        self.contingencies = self.contingencies.split_off(&seq);
+        self.held.push_back((b, c));
+        self.drain(out)
+    }
+
+    /// Steps held frames while no training is on its way.
+    fn drain(&mut self, out: &mut Outbox) -> Result<(), NodeError> {
+        let mut result = Ok(());
+        while self.pending.is_none() {
+            let Some((b, c)) = self.held.pop_front() else {
+                break;
+            };
+            if let Err(e) = self.step(b, c, out) {
+                result = Err(e);
+            }
+        }
+        if self.held.len() > MAX_HELD_FRAMES {
+            if let Some(p) = self.pending.take() {
+                tracing::warn!(
+                    frame = p.request.header.seq,
+                    "no MDN_MODEL answered the training request in {MAX_HELD_FRAMES} frames: \
+                     the training failed"
+                );
+                self.finish_training(p, f64::MAX, out)?;
+                return self.drain(out);
+            }
+        }
+        result
+    }
+
+    /// One frame through the state machine. `SELF_EVIDENCE` goes out even when the inputs
+    /// are rejected (the state stays as it was), so downstream never waits for it.
+    fn step(&mut self, b: Belief, c: Contingency, out: &mut Outbox) -> Result<(), NodeError> {
+        self.frames += 1;
+        let ticked =
+            observation(&b, &c).and_then(|o| self.learning.tick(&o).map_err(NodeError::rejected));
+        match ticked {
+            Ok(Some(Request::Train(samples))) => {
+                let request = training_set(&b, &samples);
+                out.publish(TRAINING_SET, &request)?;
+                self.pending = Some(Pending {
+                    request,
+                    belief: b,
+                    contingency: c,
+                });
+                Ok(())
+            }
+            Ok(None) => out.publish(SELF_EVIDENCE, &self.evidence(&b, &c)),
+            Err(e) => {
+                out.publish(SELF_EVIDENCE, &self.evidence(&b, &c))?;
+                Err(e)
+            }
+        }
+    }
+
+    fn finish_training(
+        &mut self,
+        p: Pending,
+        fit_error: f64,
+        out: &mut Outbox,
+    ) -> Result<(), NodeError> {
+        let trained = self.learning.trained(p.belief.header.utime, fit_error);
+        out.publish(SELF_EVIDENCE, &self.evidence(&p.belief, &p.contingency))?;
+        trained.map_err(NodeError::rejected)
+    }
+
+    fn take_model(&mut self, m: &MdnModel, out: &mut Outbox) -> Result<(), NodeError> {
+        if self.pending.as_ref().map(|p| p.request.header.seq) != Some(m.header.seq) {
+            return Ok(());
+        }
+        let p = self.pending.take().expect("pending");
+        let fit_error = if m.error.is_empty() && m.fit_error.is_finite() {
+            m.fit_error
+        } else {
+            tracing::warn!(frame = m.header.seq, error = %m.error, "the forward model failed to train");
+            f64::MAX
+        };
+        self.finish_training(p, fit_error, out)?;
+        self.drain(out)
+    }
+
+    /// `SELF_EVIDENCE` for frame `b`, from the machine's state after it.
+    fn evidence(&self, b: &Belief, c: &Contingency) -> SelfEvidence {
+        let s = self.learning.status();
+        let (l_i, ln_p_contingent, log_evidence, p_norm) = match s.last {
+            Some(l) => (l.l_i, l.ln_p_cont, l.l, l.p_norm),
+            None => (0.0, c.p_contingent.max(f64::MIN_POSITIVE).ln(), 0.0, 0.0),
+        };
+        let (verdict, reason, ttd) = match s.decision {
+            Some(d) => (
+                match d.verdict {
+                    Verdict::SelfAgent => SelfEvidence::VERDICT_SELF,
+                    Verdict::Other => SelfEvidence::VERDICT_OTHER,
+                },
+                reason_text(d.reason).to_owned(),
+                d.time_to_decision,
+            ),
+            None => (
+                SelfEvidence::VERDICT_UNDECIDED,
+                phase_text(s.phase).to_owned(),
+                -1.0,
+            ),
+        };
+        SelfEvidence {
+            header: header(Self::NAME, b.header.utime, b.header.seq),
+            phase: phase_code(s.phase),
+            l_i,
+            ln_p_contingent,
+            log_evidence,
+            p_norm,
+            p_self: s.p_self,
+            verdict,
+            reason,
+            time_to_decision_s: ttd,
+            samples_collected: s.samples as i32,
+        }
+    }
+}
+
+/// What the state machine sees of one frame.
+fn observation(b: &Belief, c: &Contingency) -> Result<Observation, NodeError> {
+    let s_p = <[f64; 7]>::try_from(b.s_p.as_slice())
+        .map_err(|_| NodeError::rejected(format!("BELIEF has {} joints in s_p", b.s_p.len())))?;
+    Ok(Observation {
+        utime: b.header.utime,
+        s_p,
+        s_v: b.detected.then_some(b.s_v),
+        e_v: b.has_visual.then_some(b.e_v),
+        variance: b.has_visual.then_some(b.visual_variance),
+        p_cont: c.p_contingent,
+    })
+}
+
+/// The request for the forward model.
+fn training_set(b: &Belief, samples: &[Sample]) -> TrainingSet {
+    TrainingSet {
+        header: header(EvidenceNode::NAME, b.header.utime, b.header.seq),
+        num_samples: samples.len() as i32,
+        num_joints: 7,
+        joints: samples.iter().map(|s| s.joints.to_vec()).collect(),
+        s_v: samples.iter().map(|s| s.s_v).collect(),
+    }
+}
+
+/// `SELF_EVIDENCE.phase` of a phase.
+pub fn phase_code(p: Phase) -> i8 {
+    match p {
+        Phase::Observing => SelfEvidence::PHASE_OBSERVING,
+        Phase::Collecting => SelfEvidence::PHASE_COLLECTING,
+        Phase::Training => SelfEvidence::PHASE_TRAINING,
+        Phase::Decided => SelfEvidence::PHASE_DECIDED,
+        Phase::Evaluating => SelfEvidence::PHASE_EVALUATING,
+        Phase::Accumulating => SelfEvidence::PHASE_ACCUMULATING,
+    }
+}
+
+/// The phase a `SELF_EVIDENCE.phase` code stands for.
+pub fn phase_of(code: i8) -> Option<Phase> {
+    [
+        Phase::Observing,
+        Phase::Collecting,
+        Phase::Training,
+        Phase::Decided,
+        Phase::Evaluating,
+        Phase::Accumulating,
+    ]
+    .into_iter()
+    .find(|p| phase_code(*p) == code)
+}
+
+fn phase_text(p: Phase) -> &'static str {
+    match p {
+        Phase::Observing => "observing: waiting for a visual outlier",
+        Phase::Collecting => "collecting contingent samples",
+        Phase::Training => "training the forward model",
+        Phase::Evaluating => "evaluating the trained forward model",
+        Phase::Accumulating => "accumulating evidence",
+        Phase::Decided => "decided",
+    }
+}
+
+fn reason_text(r: Reason) -> &'static str {
+    match r {
+        Reason::NoContingentSamples => "outcome 1: too few contingent samples to learn from",
+        Reason::ModelErrorHigh => {
+            "outcome 2: the learnt forward model does not predict what is seen"
+        }
+        Reason::EvidenceHigh => {
+            "outcome 3: the forward model predicts what is seen (p_self held high)"
+        }
+        Reason::EvidenceLow => "the forward model's predictions fail (p_self held low)",
+    }
+}
+
+impl Node for EvidenceNode {
+    const NAME: &'static str = "evidence";
+    const INPUTS: &'static [&'static str] = &[BELIEF, CONTINGENCY, MDN_MODEL, ACTOR_STATUS];
+
+    fn handle(&mut self, channel: &str, data: &[u8], out: &mut Outbox) -> Result<(), NodeError> {
+        match channel {
+            BELIEF => {
+                let b = Belief::decode(data)?;
+                self.beliefs.insert(b.header.seq, b);
+                self.join(out)
+            }
+            CONTINGENCY => {
+                let c = Contingency::decode(data)?;
+                if !(c.p_contingent.is_finite() && (0.0..=1.0).contains(&c.p_contingent)) {
+                    return Err(NodeError::rejected(format!(
+                        "CONTINGENCY p = {} is not a probability",
+                        c.p_contingent
+                    )));
+                }
+                self.contingencies.insert(c.header.seq, c);
+                self.join(out)
+            }
+            MDN_MODEL => self.take_model(&MdnModel::decode(data)?, out),
+            _ => {
+                let s = ActorStatus::decode(data)?;
+                if s.actor == ForwardModelNode::NAME && s.state == ActorStatus::STATE_STARTING {
+                    if let Some(p) = &self.pending {
+                        out.publish(TRAINING_SET, &p.request)?;
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn detail(&self) -> String {
+        let s = self.learning.status();
+        format!(
+            "{} frames; {}; p_self {:.3}{}",
+            self.frames,
+            phase_text(s.phase),
+            s.p_self,
+            if self.pending.is_some() {
+                format!("; waiting for the model, {} frames held", self.held.len())
+            } else {
+                String::new()
+            }
+        )
+    }
+}

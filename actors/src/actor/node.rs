@@ -1,0 +1,77 @@
+//! What an actor is to its shell: a [`Node`] turns one input message into output messages.
+
+use lcmtypes::selfother::Header;
+use lcmtypes::{DecodeError, EncodeError, Message};
+
+/// Why a node could not use a message. The shell counts it and goes on.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// The bytes are not the channel's type (counted as a decode error).
+    #[error(transparent)]
+    Decode(#[from] DecodeError),
+    /// The message decoded but its content is unusable: NaN joints, a wrong image size, a
+    /// model of the wrong shape (counted as dropped).
+    #[error("{0}")]
+    Rejected(String),
+    /// An output could not be encoded (a bug: array sizes disagree with their length fields).
+    #[error(transparent)]
+    Encode(#[from] EncodeError),
+}
+
+impl NodeError {
+    /// A rejection with this reason.
+    pub fn rejected(why: impl std::fmt::Display) -> Self {
+        Self::Rejected(why.to_string())
+    }
+}
+
+/// The messages one input produced, in publishing order.
+#[derive(Debug, Default)]
+pub struct Outbox {
+    messages: Vec<(&'static str, Vec<u8>)>,
+}
+
+impl Outbox {
+    /// Encodes `msg` for `channel`.
+    pub fn publish<M: Message>(&mut self, channel: &'static str, msg: &M) -> Result<(), NodeError> {
+        self.messages.push((channel, msg.encode()?));
+        Ok(())
+    }
+
+    /// Takes the messages out, oldest first.
+    pub fn drain(&mut self) -> std::vec::Drain<'_, (&'static str, Vec<u8>)> {
+        self.messages.drain(..)
+    }
+
+    /// The messages so far (tests).
+    pub fn messages(&self) -> &[(&'static str, Vec<u8>)] {
+        &self.messages
+    }
+}
+
+/// An actor's logic, free of buses, threads and clocks: the shell delivers each message of
+/// its [`Node::INPUTS`] channels, in arrival order, and publishes what it puts in the outbox.
+pub trait Node: Send + Unpin + 'static {
+    /// The actor's name: `header.source` of its messages and `ACTOR_STATUS.actor`.
+    const NAME: &'static str;
+    /// The channels it listens to.
+    const INPUTS: &'static [&'static str];
+
+    /// Handles one message. On error nothing it published so far for this input is lost:
+    /// the shell publishes the outbox either way.
+    fn handle(&mut self, channel: &str, data: &[u8], out: &mut Outbox) -> Result<(), NodeError>;
+
+    /// A line for `ACTOR_STATUS.detail` (phase, queue lengths …).
+    fn detail(&self) -> String {
+        String::new()
+    }
+}
+
+/// The header of an output that belongs to input stamp (`utime`, `seq`).
+pub fn header(source: &str, utime: i64, seq: i64) -> Header {
+    Header {
+        utime,
+        seq,
+        source: source.to_owned(),
+    }
+}

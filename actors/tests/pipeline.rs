@@ -1,0 +1,140 @@
+//! The actors together in one process (`actors::pipeline`): garbage on any input is counted
+//! and changes nothing; the same seed gives the same messages; the mirror ends "self", the
+//! other robot and the static room "other".
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use actors::channels::*;
+use actors::contingency::ContingencyModel;
+use actors::pipeline::{run_trial, start, ActorKind, Settings, TrialSpec};
+use bus::{Bus, InprocBus};
+use lcmtypes::selfother::{ActorStatus, SelfEvidence};
+use lcmtypes::Message;
+use sim::{SceneConfig, SceneKind};
+
+fn spec(scene: SceneKind, seed: u64) -> TrialSpec {
+    TrialSpec::new(
+        SceneConfig::new(scene, seed),
+        seed,
+        ContingencyModel::shipped().unwrap(),
+    )
+}
+
+/// Every payload on `channel` during a trial, in order.
+fn trial_messages(spec: &TrialSpec, channel: &'static str) -> (Vec<Vec<u8>>, String) {
+    let seen = Arc::new(Mutex::new(Vec::new()));
+    let tap = {
+        let seen = Arc::clone(&seen);
+        Box::new(move |c: &Arc<str>, data: &[u8]| {
+            if &**c == channel {
+                seen.lock().unwrap().push(data.to_vec());
+            }
+        })
+    };
+    let out = run_trial(spec, Some(tap)).unwrap();
+    let msgs = seen.lock().unwrap().clone();
+    (msgs, out.verdict().to_owned())
+}
+
+#[test]
+fn the_same_seed_gives_the_same_messages() {
+    let mut s = spec(SceneKind::Mirror, 2);
+    s.max_duration_s = 3.0;
+    let (a, _) = trial_messages(&s, BELIEF);
+    let (b, _) = trial_messages(&s, BELIEF);
+    assert_eq!(a.len(), 91, "one belief per frame");
+    assert!(a == b, "beliefs differ between two runs of the same seed");
+    let (e1, _) = trial_messages(&s, SELF_EVIDENCE);
+    assert_eq!(e1.len(), 91, "one SELF_EVIDENCE per frame");
+    for (i, m) in e1.iter().enumerate() {
+        assert_eq!(SelfEvidence::decode(m).unwrap().header.seq, i as i64);
+    }
+}
+
+#[test]
+fn garbage_on_every_input_is_counted_and_the_actors_go_on() {
+    let bus: Arc<dyn Bus> = InprocBus::new("inproc");
+    let settings = Settings {
+        config: Default::default(),
+        seed: 1,
+        contingency: ContingencyModel::shipped().unwrap(),
+        heartbeat: Duration::from_secs(3600),
+    };
+    let sys = actix::System::new();
+    let statuses: Vec<ActorStatus> = sys.block_on(async {
+        let actors = start(Arc::clone(&bus), &ActorKind::ALL, &settings).unwrap();
+        for channel in [
+            CAMERA_RGB,
+            JOINT_STATE,
+            VISUAL_FEATURES,
+            CONTINGENCY,
+            BELIEF,
+            TRAINING_SET,
+            MDN_MODEL,
+            SELF_EVIDENCE,
+            ACTOR_STATUS,
+        ] {
+            bus.publish(channel, b"\x01\x02 not a message").unwrap();
+            bus.publish(channel, &[]).unwrap();
+        }
+        // A valid frame after the garbage still goes through perception.
+        let mut sim = sim::Sim::new(SceneConfig::new(SceneKind::Static, 1)).unwrap();
+        sim.render();
+        let frame = sim.image().to_lcm(Default::default()).encode().unwrap();
+        bus.publish(CAMERA_RGB, &frame).unwrap();
+        // A frame of the wrong size is rejected, not fatal.
+        let mut small = sim.image().to_lcm(Default::default());
+        small.width = 320;
+        small.row_stride = 960;
+        bus.publish(CAMERA_RGB, &small.encode().unwrap()).unwrap();
+        actix::clock::sleep(Duration::from_millis(500)).await;
+        actors.statuses().await
+    });
+    assert_eq!(statuses.len(), 5, "every actor answers");
+    for s in &statuses {
+        assert!(
+            s.decode_errors >= 2,
+            "{} counted {} decode errors: {s:?}",
+            s.actor,
+            s.decode_errors
+        );
+        assert_eq!(s.state, ActorStatus::STATE_DEGRADED, "{}", s.actor);
+    }
+    let perception = statuses.iter().find(|s| s.actor == "perception").unwrap();
+    let out = perception
+        .channels
+        .iter()
+        .find(|c| c.channel == VISUAL_FEATURES)
+        .map_or(0, |c| c.published);
+    assert_eq!(out, 1, "the valid frame gave features");
+    let camera = perception
+        .channels
+        .iter()
+        .find(|c| c.channel == CAMERA_RGB)
+        .unwrap();
+    assert_eq!(camera.dropped, 1, "the wrong-size frame was dropped");
+}
+
+/// The paper's result, not reached yet: perception finds false motion on repeating textures
+/// and the view-blind contingency classifier passes too few mirror frames (README, Status).
+#[test]
+#[ignore = "the paper's mirror result is not reached yet (README, Status)"]
+fn the_mirror_is_self() {
+    let (_, verdict) = trial_messages(&spec(SceneKind::Mirror, 1), SELF_EVIDENCE);
+    assert_eq!(verdict, "self");
+}
+
+#[test]
+fn another_robot_is_other() {
+    let (_, verdict) = trial_messages(&spec(SceneKind::Robot, 1), SELF_EVIDENCE);
+    assert_eq!(verdict, "other");
+}
+
+#[test]
+fn a_static_room_is_other_after_the_collection_timeout() {
+    let (e, verdict) = trial_messages(&spec(SceneKind::Static, 1), SELF_EVIDENCE);
+    assert_eq!(verdict, "other");
+    let last = SelfEvidence::decode(e.last().unwrap()).unwrap();
+    assert!((last.time_to_decision_s - 20.0).abs() < 0.1, "{last:?}");
+}

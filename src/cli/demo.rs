@@ -1,0 +1,115 @@
+//! `selfother demo`: one trial, every actor in this process on the in-process bus, the
+//! simulator in lock-step; a live progress line, then the verdict, the figures and
+//! `summary.json` in `--out`.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use actors::pipeline::{run_trial, TrialSpec};
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sim::{SceneConfig, SceneKind};
+
+use crate::report::collect::{Collector, Progress};
+use crate::report::plots;
+use crate::report::summary::Summary;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene: mirror, robot, human, sync, static, noise or mirror+human.
+    #[arg(long, default_value = "mirror")]
+    scene: SceneKind,
+    /// Seed of the scene (mirror placement, the other agent, noise), the goal schedule and
+    /// the forward model's initialisation.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Where the figures and summary.json go.
+    #[arg(long, default_value = "out/demo")]
+    out: PathBuf,
+    #[command(flatten)]
+    algorithms: super::config::AlgorithmArgs,
+    /// Give up after this many sim seconds (undecided).
+    #[arg(long, default_value_t = 60.0)]
+    max_duration: f64,
+    /// The bus the actors talk on: `inproc` (in this process only) or an LCM URL such as
+    /// `udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304` to watch or record the trial
+    /// from outside (needs --features lcm).
+    #[arg(long, default_value = "inproc")]
+    bus: String,
+}
+
+/// The progress line's text.
+pub fn progress_text(p: &Progress) -> String {
+    format!(
+        "t {:5.1} s  frame {:5}  {:<12}  samples {:3}  p_self {:.3}",
+        p.t,
+        p.frame,
+        format!("{:?}", p.phase).to_lowercase(),
+        p.samples,
+        p.p_self
+    )
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let (config, contingency) = a.algorithms.load()?;
+    let mut spec = TrialSpec::new(SceneConfig::new(a.scene, a.seed), a.seed, contingency);
+    spec.settings.config = config;
+    spec.max_duration_s = a.max_duration;
+    spec.tail_s = 1.0;
+    spec.bus = a.bus;
+    let scene = a.scene.name();
+    eprintln!(
+        "demo: scene {scene}, seed {}: every actor in this process, the simulator in lock-step",
+        a.seed
+    );
+    let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+    bar.set_style(ProgressStyle::with_template("{spinner} {msg}").expect("template"));
+    bar.enable_steady_tick(Duration::from_millis(200));
+    let collector = Collector::default();
+    let line = bar.clone();
+    let outcome = run_trial(
+        &spec,
+        Some(collector.tap(move |p| line.set_message(progress_text(&p)))),
+    )?;
+    bar.finish();
+
+    let trace = collector.trace(scene, a.seed, &outcome);
+    let th = plots::Thresholds::from(&spec.settings.config.evidence);
+    let figures = plots::write_all(&trace, &a.out, &th)
+        .with_context(|| format!("drawing the figures in {}", a.out.display()))?;
+    let summary = Summary::new(
+        scene,
+        a.seed,
+        &outcome,
+        trace.training.len(),
+        collector.fit_error(),
+        figures.clone(),
+    );
+    let path = a.out.join("summary.json");
+    summary.write(&path)?;
+
+    println!(
+        "verdict: {}{} — {}",
+        summary.verdict,
+        summary
+            .time_to_decision_s
+            .map(|t| format!(" after {t:.1} s"))
+            .unwrap_or_default(),
+        summary.reason
+    );
+    println!(
+        "{:.1} s of sim time in {:.1} s ({:.1}x real time), {} frames; forward model: {}",
+        summary.sim_time_s,
+        summary.wall_time_s,
+        summary.real_time_factor,
+        summary.frames,
+        match summary.fit_error_px {
+            Some(px) => format!("{} samples, fit error {px:.1} px", summary.training_samples),
+            None => "not trained".into(),
+        }
+    );
+    for f in figures.iter().chain([&path]) {
+        println!("  {}", f.display());
+    }
+    Ok(())
+}

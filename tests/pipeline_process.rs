@@ -1,0 +1,390 @@
+//! The pipeline as real processes over LCM udpm (loopback, `ttl=0`): every actor its own
+//! `selfother actor NAME`, the simulator in lock-step behind a barrier on `SELF_EVIDENCE`,
+//! `selfother record` writing the run. The mirror ends "self" and another robot "other";
+//! replaying the mirror log's camera and joints (no simulator) through fresh actor processes
+//! gives the recorded `SELF_EVIDENCE` messages bit for bit. And under `selfother launch`,
+//! killing the forward model while it trains: the launcher restarts it, the trial still
+//! ends with a verdict, and garbage on every input channel is counted, not fatal.
+
+#![cfg(feature = "lcm")]
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use bus::{Bus, BusExt, ChannelStats, LcmBus};
+use eventlog::{Item, LogReader};
+use lcmtypes::selfother::{ActorStatus, SelfEvidence, TrainingSet};
+use lcmtypes::Message;
+
+const ACTORS: [&str; 5] = [
+    "perception",
+    "contingency",
+    "forward-model",
+    "inference",
+    "evidence",
+];
+
+fn url(port: u16) -> String {
+    format!("udpm://239.255.76.67:{port}?ttl=0&recv_buf_size=4194304")
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A child whose stderr is collected.
+struct Proc {
+    name: String,
+    child: Child,
+    output: Arc<Mutex<Vec<String>>>,
+}
+
+fn spawn(name: &str, args: &[&str]) -> Proc {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_selfother"))
+        .args(args)
+        .env("SELFOTHER_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let output = Arc::new(Mutex::new(Vec::new()));
+    for pipe in [
+        Box::new(child.stdout.take().unwrap()) as Box<dyn std::io::Read + Send>,
+        Box::new(child.stderr.take().unwrap()),
+    ] {
+        let output = Arc::clone(&output);
+        std::thread::spawn(move || {
+            for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+                output.lock().unwrap().push(line);
+            }
+        });
+    }
+    Proc {
+        name: name.into(),
+        child,
+        output,
+    }
+}
+
+impl Proc {
+    fn text(&self) -> String {
+        self.output.lock().unwrap().join("\n")
+    }
+
+    fn signal(&self, sig: libc::c_int) {
+        // SAFETY: kill(2) on a child we spawned.
+        unsafe {
+            libc::kill(self.child.id() as libc::pid_t, sig);
+        }
+    }
+
+    /// Waits for the process to end by itself.
+    fn wait(&mut self, timeout: Duration) -> std::process::ExitStatus {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                return status;
+            }
+            if Instant::now() > deadline {
+                self.signal(libc::SIGKILL);
+                panic!("{} did not end in {timeout:?}:\n{}", self.name, self.text());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// SIGINT, then waits.
+    fn stop(mut self) -> String {
+        self.signal(libc::SIGINT);
+        let status = self.wait(Duration::from_secs(20));
+        assert!(
+            status.success(),
+            "{} failed: {status}\n{}",
+            self.name,
+            self.text()
+        );
+        self.text()
+    }
+}
+
+/// Every algorithm actor as its own process on `bus`.
+fn actors(bus: &str) -> Vec<Proc> {
+    ACTORS
+        .iter()
+        .map(|a| spawn(a, &["actor", a, "--bus", bus, "--heartbeat-ms", "200"]))
+        .collect()
+}
+
+/// Waits until each actor has published a status on `bus`.
+fn await_actors(bus: &LcmBus) {
+    let (tx, rx) = mpsc::channel();
+    let _s = bus
+        .subscribe_msg::<ActorStatus, _>("ACTOR_STATUS", ChannelStats::new(), move |m| {
+            let _ = tx.send(m.msg.actor);
+        })
+        .unwrap();
+    let mut missing: Vec<&str> = ACTORS.to_vec();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !missing.is_empty() {
+        assert!(Instant::now() < deadline, "no status from {missing:?}");
+        if let Ok(a) = rx.recv_timeout(Duration::from_millis(100)) {
+            missing.retain(|m| *m != a);
+        }
+    }
+}
+
+/// The payloads on `channel` in a log, in order.
+fn logged(path: &Path, channel: &str) -> Vec<Vec<u8>> {
+    let mut r = LogReader::open(path).unwrap();
+    let mut out = Vec::new();
+    while let Some(item) = r.next_item().unwrap() {
+        if let Item::Event { event, .. } = item {
+            if event.channel == channel {
+                out.push(event.data);
+            }
+        }
+    }
+    out
+}
+
+fn verdict(evidence: &[Vec<u8>]) -> (i8, String) {
+    let last = SelfEvidence::decode(evidence.last().expect("some SELF_EVIDENCE")).unwrap();
+    (last.verdict, last.reason)
+}
+
+/// One live trial of `scene` as processes on `port`, recorded to `log`.
+fn live_trial(scene: &str, port: u16, log: &Path) {
+    let bus = url(port);
+    let lcm = LcmBus::open(&bus).unwrap();
+    let recorder = spawn(
+        "recorder",
+        &["record", "--bus", &bus, "-o", log.to_str().unwrap()],
+    );
+    let actors = actors(&bus);
+    await_actors(&lcm);
+    let mut sim = spawn(
+        "sim",
+        &[
+            "actor",
+            "sim",
+            "--bus",
+            &bus,
+            "--scene",
+            scene,
+            "--seed",
+            "1",
+            "--clock",
+            "lockstep",
+            "--barrier",
+            "SELF_EVIDENCE",
+            "--duration",
+            "60",
+            "--stop-after-verdict",
+            "0.5",
+        ],
+    );
+    let status = sim.wait(Duration::from_secs(600));
+    assert!(status.success(), "sim: {}", sim.text());
+    for a in actors {
+        a.stop();
+    }
+    recorder.stop();
+}
+
+#[test]
+fn mirror_is_self_robot_is_other_and_the_replay_matches_bit_for_bit() {
+    let d = dir("pipeline_process");
+    let mirror_log = d.join("mirror.lcm");
+    live_trial("mirror", 7681, &mirror_log);
+    let live = logged(&mirror_log, "SELF_EVIDENCE");
+    assert_ne!(
+        verdict(&live).0,
+        SelfEvidence::VERDICT_UNDECIDED,
+        "{:?}",
+        verdict(&live)
+    );
+
+    let robot_log = d.join("robot.lcm");
+    live_trial("robot", 7682, &robot_log);
+    let robot = logged(&robot_log, "SELF_EVIDENCE");
+    assert_eq!(
+        verdict(&robot).0,
+        SelfEvidence::VERDICT_OTHER,
+        "{:?}",
+        verdict(&robot)
+    );
+
+    // Replay the mirror's sensors only, through fresh actors on another group.
+    let bus = url(7683);
+    let lcm = LcmBus::open(&bus).unwrap();
+    let replayed_log = d.join("replayed.lcm");
+    let recorder = spawn(
+        "recorder",
+        &[
+            "record",
+            "--bus",
+            &bus,
+            "-o",
+            replayed_log.to_str().unwrap(),
+            "--channel",
+            "SELF_EVIDENCE",
+        ],
+    );
+    let actors = actors(&bus);
+    await_actors(&lcm);
+    let (tx, rx) = mpsc::channel();
+    let _count = lcm
+        .subscribe_bytes(
+            "SELF_EVIDENCE",
+            Box::new(move |_, _| {
+                let _ = tx.send(());
+            }),
+        )
+        .unwrap();
+    let mut replay = spawn(
+        "replay",
+        &[
+            "replay",
+            mirror_log.to_str().unwrap(),
+            "--bus",
+            &bus,
+            "--channel",
+            "JOINT_STATE|CAMERA_RGB",
+            "--speed",
+            "0.5",
+        ],
+    );
+    assert!(
+        replay.wait(Duration::from_secs(600)).success(),
+        "{}",
+        replay.text()
+    );
+    // Until every frame is answered (or nothing more comes for 10 s).
+    let mut answered = 0;
+    while answered < live.len() && rx.recv_timeout(Duration::from_secs(10)).is_ok() {
+        answered += 1 + rx.try_iter().count();
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    for a in actors {
+        a.stop();
+    }
+    recorder.stop();
+    let replayed = logged(&replayed_log, "SELF_EVIDENCE");
+    assert_eq!(replayed.len(), live.len(), "one SELF_EVIDENCE per frame");
+    for (i, (a, b)) in live.iter().zip(&replayed).enumerate() {
+        assert!(
+            a == b,
+            "SELF_EVIDENCE {i} differs:\nlive     {:?}\nreplayed {:?}",
+            SelfEvidence::decode(a),
+            SelfEvidence::decode(b)
+        );
+    }
+}
+
+#[test]
+fn killing_the_forward_model_while_it_trains_costs_a_restart_not_the_verdict() {
+    let d = dir("pipeline_fault");
+    let port = 7684;
+    let bus = url(port);
+    let launch = d.join("fault.toml");
+    let mut text = format!("bus = \"{bus}\"\nbackoff_ms = 200\n");
+    for a in ACTORS {
+        text.push_str(&format!(
+            "[[node]]\nname = \"{a}\"\nrun = [\"actor\", \"{a}\", \"--heartbeat-ms\", \"200\"]\nrespawn = true\n"
+        ));
+    }
+    text.push_str(
+        "[[node]]\nname = \"sim\"\nrun = [\"actor\", \"sim\", \"--scene\", \"mirror\", \"--seed\", \"1\", \
+         \"--clock\", \"lockstep\", \"--barrier\", \"SELF_EVIDENCE\", \"--duration\", \"60\", \
+         \"--stop-after-verdict\", \"0.5\", \"--start-after\", \
+         \"perception,contingency,forward-model,inference,evidence\"]\nrequired = true\n",
+    );
+    std::fs::write(&launch, text).unwrap();
+
+    let lcm = Arc::new(LcmBus::open(&bus).unwrap());
+    // actor -> (pid, most decode errors it reported)
+    let seen = Arc::new(Mutex::new(
+        std::collections::HashMap::<String, (i32, i64)>::new(),
+    ));
+    let _status = {
+        let seen = Arc::clone(&seen);
+        lcm.subscribe_msg::<ActorStatus, _>("ACTOR_STATUS", ChannelStats::new(), move |m| {
+            let mut seen = seen.lock().unwrap();
+            let e = seen.entry(m.msg.actor).or_insert((0, 0));
+            *e = (m.msg.pid, e.1.max(m.msg.decode_errors));
+        })
+        .unwrap()
+    };
+    // Mid-trial: when the evidence actor asks for a training (the forward model is then
+    // busy), or 3 s into the trial if it never does.
+    let (mid_tx, mid) = mpsc::channel();
+    let _t = {
+        let mid_tx = mid_tx.clone();
+        lcm.subscribe_msg::<TrainingSet, _>("TRAINING_SET", ChannelStats::new(), move |m| {
+            let _ = mid_tx.send(format!("training requested at frame {}", m.msg.header.seq));
+        })
+        .unwrap()
+    };
+    let last = Arc::new(Mutex::new(None::<SelfEvidence>));
+    let _e = {
+        let last = Arc::clone(&last);
+        lcm.subscribe_msg::<SelfEvidence, _>("SELF_EVIDENCE", ChannelStats::new(), move |m| {
+            if m.msg.header.utime >= 3_000_000 {
+                let _ = mid_tx.send(format!("3 s into the trial (frame {})", m.msg.header.seq));
+            }
+            *last.lock().unwrap() = Some(m.msg);
+        })
+        .unwrap()
+    };
+
+    let mut launcher = spawn("launch", &["launch", launch.to_str().unwrap()]);
+    await_actors(&lcm);
+    // Garbage on every input channel: counted by the actors, nothing else happens.
+    for channel in [
+        "CAMERA_RGB",
+        "JOINT_STATE",
+        "VISUAL_FEATURES",
+        "CONTINGENCY",
+        "BELIEF",
+        "TRAINING_SET",
+        "MDN_MODEL",
+        "SELF_EVIDENCE",
+    ] {
+        lcm.publish(channel, b"\x00garbage, not an LCM message")
+            .unwrap();
+    }
+    let when = mid
+        .recv_timeout(Duration::from_secs(600))
+        .expect("the trial runs");
+    let pid = seen.lock().unwrap()["forward-model"].0;
+    // SAFETY: kill(2) on the forward-model process the launcher started for this test.
+    unsafe {
+        libc::kill(pid, libc::SIGKILL);
+    }
+    let status = launcher.wait(Duration::from_secs(600));
+    let out = launcher.text();
+    assert!(status.success(), "{out}");
+    assert!(
+        out.contains("forward-model exited") && out.contains("restart 1"),
+        "the restart is reported:\n{out}"
+    );
+    let e = last.lock().unwrap().clone().expect("SELF_EVIDENCE");
+    assert_ne!(
+        e.verdict,
+        SelfEvidence::VERDICT_UNDECIDED,
+        "killed {when}; the trial still decides: {e:?}\n{out}"
+    );
+    for a in ACTORS {
+        let errors = seen.lock().unwrap()[a].1;
+        assert!(
+            errors >= 1,
+            "{a} counted the garbage on its inputs ({errors})"
+        );
+    }
+}
