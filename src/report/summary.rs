@@ -32,7 +32,7 @@ pub struct Summary {
     pub real_time_factor: f64,
     /// The forward model's training set size (0: it never trained).
     pub training_samples: usize,
-    /// Mean |s_v − g(q)| over the training set, pixels (×640); null without a model.
+    /// Median |s_v − g(q)| over the training set, pixels (×640); null without a model.
     pub fit_error_px: Option<f64>,
     pub plots: Vec<PathBuf>,
     pub actors: Vec<ActorCounters>,

@@ -67,6 +67,8 @@ pub struct InferenceNode {
     last_frame_utime: Option<i64>,
     steps: u64,
     forced: u64,
+    /// [`GoalConfig::in_image`].
+    goals_in_image: bool,
 }
 
 impl InferenceNode {
@@ -87,6 +89,7 @@ impl InferenceNode {
             last_frame_utime: None,
             steps: 0,
             forced: 0,
+            goals_in_image: goals.in_image,
         })
     }
 
@@ -157,8 +160,8 @@ impl InferenceNode {
         let prediction = self.model.as_ref().map(|m| m.mdn.predict(&mu));
         let side = self.schedule.at((utime - t0) as f64 * 1e-6);
         let goal = side.map(|side| match &self.model {
-            None => Goal::Joints(stroke_end(side)),
-            Some(m) => Goal::Image(m.goals[side as usize]),
+            Some(m) if self.goals_in_image => Goal::Image(m.goals[side as usize]),
+            _ => Goal::Joints(stroke_end(side)),
         });
         let step = ai
             .step(

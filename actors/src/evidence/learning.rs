@@ -320,7 +320,7 @@ impl Learning {
         Some(Request::Train(std::mem::take(&mut self.samples)))
     }
 
-    /// The forward model was trained at `utime` µs with fit error `fit_error` (mean |ŝ − s_v|
+    /// The forward model was trained at `utime` µs with fit error `fit_error` (median |ŝ − s_v|
     /// on the samples, normalised units). Only valid in `Training`.
     pub fn trained(&mut self, utime: i64, fit_error: f64) -> Result<(), EvidenceError> {
         if self.phase != Phase::Training {

@@ -14,7 +14,7 @@ pub struct TrainingInfo {
     pub num_samples: i32,
     pub epochs: i32,
     pub final_nll: f64,
-    /// Mean |s_v − g(q)| over the training set, normalised image units.
+    /// Median |s_v − g(q)| over the training set, normalised image units ([`super::fit_error`]).
     pub fit_error: f64,
 }
 

@@ -22,6 +22,9 @@ pub struct MdnConfig {
     /// Seeds the initial weights and the shuffles.
     pub seed: u64,
     /// A joint whose training standard deviation is below this (rad) is not scaled (scale 1).
+    /// Default 0.05 (3°): a joint the waving hardly moves varies in the samples by its encoder
+    /// noise only (std 0.002–0.005 rad); scaled up to unit variance, that noise becomes an
+    /// input the network memorises the samples by, and g(μ) is wild between them.
     pub min_input_std: f64,
     /// Return the parameters of the epoch with the lowest mean NLL instead of the last ones
     /// (with one minibatch per epoch that NLL is the whole set's, before the epoch's step), so
@@ -39,7 +42,7 @@ impl Default for MdnConfig {
                 ..AdamConfig::default()
             },
             seed: 0,
-            min_input_std: 1e-3,
+            min_input_std: 0.05,
             keep_best: true,
         }
     }
@@ -54,20 +57,31 @@ pub struct TrainReport {
     pub final_nll: f64,
 }
 
-/// The fit error of Sec. 3 (Fig. 4): the mean distance |s_v − g(q)| between each training
+/// The fit error of Sec. 3 (Fig. 4): the median distance |s_v − g(q)| between each training
 /// sample's hand and the model's prediction for its joints, normalised image units (×640 for
-/// pixels across). NaN for an empty set.
+/// pixels across). The median, not the mean: when perception's largest blob alternates between
+/// two views of the arm (the hand in the mirror, the forearm at the image's edge), g — the most
+/// probable kernel's mean — follows one of them and the mean would count the other against a
+/// model that fits both. NaN for an empty set.
 pub fn fit_error(mdn: &Mdn, inputs: &[[f64; INPUTS]], targets: &[[f64; OUTPUTS]]) -> f64 {
-    let n = inputs.len().min(targets.len());
-    let sum: f64 = inputs
+    let mut errors: Vec<f64> = inputs
         .iter()
         .zip(targets)
         .map(|(x, y)| {
             let (g, _, _) = mdn.g(x);
             (y[0] - g[0]).hypot(y[1] - g[1])
         })
-        .sum();
-    sum / n as f64
+        .collect();
+    if errors.is_empty() {
+        return f64::NAN;
+    }
+    errors.sort_by(f64::total_cmp);
+    let n = errors.len();
+    if n % 2 == 1 {
+        errors[n / 2]
+    } else {
+        0.5 * (errors[n / 2 - 1] + errors[n / 2])
+    }
 }
 
 /// Trains an MDN on `inputs` (joints μ) -> `targets` (normalised image positions).

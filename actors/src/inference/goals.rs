@@ -26,11 +26,16 @@ pub struct GoalConfig {
     /// Pauses are drawn uniformly from [pause_min, pause_max], s. Default 0 and 3 (Sec. 3.1).
     pub pause_min: f64,
     pub pause_max: f64,
+    /// Once a forward model exists, the goals are image positions, g(stroke end), reached
+    /// through the image attractor (the paper's setting); `false` keeps the joint-space
+    /// attractor throughout. Default true.
+    pub in_image: bool,
 }
 
 impl Default for GoalConfig {
     fn default() -> Self {
         Self {
+            in_image: true,
             active: 2.0,
             pause_min: 0.0,
             pause_max: 3.0,
@@ -59,6 +64,7 @@ impl GoalSchedule {
             active: clean(cfg.active).max(1e-3),
             pause_min: clean(cfg.pause_min),
             pause_max: clean(cfg.pause_max).max(clean(cfg.pause_min)),
+            in_image: cfg.in_image,
         };
         let mut rng = Rng::stream(seed, "inference.goals");
         let pause = rng.range([cfg.pause_min, cfg.pause_max]);

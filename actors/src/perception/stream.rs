@@ -132,13 +132,11 @@ impl Perception {
             let (cur, prev) = (&self.cur.levels[level], &self.prev.levels[level]);
             changed_cells(cur, prev, p.change_threshold, &mut self.changed);
             let (cw, ch) = (cur.width.max(1), cur.height.max(1));
-            for (i, m) in self.mask.iter_mut().enumerate() {
-                let (x, y) = ((i % w) >> level, (i / w) >> level);
-                *m &= self
-                    .changed
-                    .get(y.min(ch - 1) * cw + x.min(cw - 1))
-                    .copied()
-                    .unwrap_or(false);
+            for (y, row) in self.mask.chunks_mut(w.max(1)).enumerate() {
+                let cells = &self.changed[((y >> level).min(ch - 1) * cw)..][..cw];
+                for (x, m) in row.iter_mut().enumerate() {
+                    *m &= cells[(x >> level).min(cw - 1)];
+                }
             }
         }
         let (mut n, mut su, mut sv) = (0usize, 0.0f64, 0.0f64);
