@@ -348,7 +348,8 @@ fn mdn_model(rows: i32, rows_present: usize) -> Vec<u8> {
     for _ in 0..rows_present {
         b = b.int(8, 0); // b_hidden
     }
-    b.int(4, 0).int(4, 0).int(8, 0).0 // num_samples, epochs, final_nll
+    // num_samples, epochs, final_nll, fit_error, error
+    b.int(4, 0).int(4, 0).int(8, 0).int(8, 0).string("").0
 }
 
 #[test]
