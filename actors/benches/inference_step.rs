@@ -9,6 +9,8 @@
 //! wave's two ends every 2 s (always active: the attractor is computed at every step). Its
 //! sensations are recorded, then replayed with a fresh belief, which retraces the same
 //! trajectory, in timed batches: the whole step, the prediction alone and the update alone.
+mod common;
+use common::load;
 
 use actors::forward_model::{fit, Mdn, MdnConfig, Prediction, INPUTS, OUTPUTS};
 use actors::inference::{ActiveInference, Goal, InferenceConfig, Sensation};
@@ -131,18 +133,6 @@ fn ns_per_step(mut f: impl FnMut() -> f64) -> f64 {
         })
         .collect();
     median(runs)
-}
-
-/// The 1-minute load average against the cores: timings on a busy machine run slower.
-fn load() -> String {
-    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|l| l.split_whitespace().next().map(str::to_owned))
-        .map_or_else(
-            || format!("{cores} cores"),
-            |l| format!("load average {l} on {cores} cores"),
-        )
 }
 
 fn main() {

@@ -17,6 +17,8 @@
 //! `pip install torch==2.15.0 numpy==2.4.6` from PyPI: 5.4 GB with the CUDA wheels PyPI's
 //! Linux torch depends on, about 2 min here). Without it the PyTorch columns read n/a and a
 //! line says why.
+mod common;
+use common::load;
 
 use actors::forward_model::{fit, Mdn, MdnConfig, TrainReport, INPUTS, OUTPUTS};
 use serde::Deserialize;
@@ -225,18 +227,6 @@ fn run_torch(input: &serde_json::Value) -> Result<TorchResult, String> {
         ));
     }
     serde_json::from_slice(&out.stdout).map_err(|e| format!("mdn_torch.py printed bad JSON: {e}"))
-}
-
-/// The 1-minute load average against the cores: timings on a busy machine run slower.
-fn load() -> String {
-    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|l| l.split_whitespace().next().map(str::to_owned))
-        .map_or_else(
-            || format!("{cores} cores"),
-            |l| format!("load average {l} on {cores} cores"),
-        )
 }
 
 /// A table cell: the formatted value, or n/a.

@@ -14,4 +14,5 @@ pub mod inference;
 pub mod nn;
 pub mod perception;
 pub mod pipeline;
+pub mod robust;
 pub mod sim;

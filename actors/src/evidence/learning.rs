@@ -29,6 +29,7 @@ use super::accumulator::{Evidence, EvidenceSample};
 use super::config::EvidenceConfig;
 use super::verdict::{Decider, Verdict};
 use super::EvidenceError;
+use crate::robust::median;
 
 /// One training sample: Qx (joints, Alg. 1 line 33: s_p) and Qy (s_v).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -134,20 +135,6 @@ pub struct Learning {
 
 fn secs(us: i64) -> f64 {
     us as f64 * 1e-6
-}
-
-/// The median of `v` (reordered), `None` if empty.
-fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
 }
 
 fn norm(e: &[f64; 2]) -> f64 {

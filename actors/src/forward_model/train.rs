@@ -5,6 +5,7 @@ use super::error::MdnError;
 use super::network::{log_sigma_row, mean_row, Mdn, HIDDEN, INPUTS, OUTPUTS, OUT_ROWS};
 use crate::nn::init::shuffle;
 use crate::nn::{Adam, AdamConfig, Dense, Rng};
+use crate::robust::median;
 use serde::{Deserialize, Serialize};
 
 /// How to train the MDN.
@@ -72,16 +73,7 @@ pub fn fit_error(mdn: &Mdn, inputs: &[[f64; INPUTS]], targets: &[[f64; OUTPUTS]]
             (y[0] - g[0]).hypot(y[1] - g[1])
         })
         .collect();
-    if errors.is_empty() {
-        return f64::NAN;
-    }
-    errors.sort_by(f64::total_cmp);
-    let n = errors.len();
-    if n % 2 == 1 {
-        errors[n / 2]
-    } else {
-        0.5 * (errors[n / 2 - 1] + errors[n / 2])
-    }
+    median(&mut errors).unwrap_or(f64::NAN)
 }
 
 /// Trains an MDN on `inputs` (joints μ) -> `targets` (normalised image positions).
