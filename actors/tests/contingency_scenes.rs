@@ -62,10 +62,14 @@ fn nothing_is_contingent_while_the_arm_is_still() {
     }
 }
 
-/// The pipeline's need: the own arm's image (mirror) and perfect synchrony (sync) contingent
-/// while the arm moves, an independent robot and an imitating person much less.
+/// What a per-frame classifier would ideally give: the own arm's image (mirror) and perfect
+/// synchrony (sync) contingent while the arm moves, an independent robot and an imitating
+/// person much less. Ours cannot: it is view-blind (trained on every rotation and reflection
+/// of the histogram, since the direct view's flow is no reflection of the mirror's), so any
+/// agent moving while our arm moves looks contingent in that frame (0.68 vs 0.73 today); the
+/// forward model and the evidence have to tell them apart, as in the paper.
 #[test]
-#[ignore = "fails: perception reports motion on static periodic textures (see the note)"]
+#[ignore = "fails by design of the view-blind classifier (0.68 vs 0.73): see the doc comment"]
 fn mirror_and_sync_are_more_contingent_than_robot_and_human() {
     let s = scores(90);
     let p = |k: SceneKind| s.iter().find(|x| x.scene == k).unwrap().moving.mean;
