@@ -8,6 +8,7 @@ use super::joints::{arm_joints, JointHistory};
 use super::node::{header, Node, NodeError, Outbox};
 use crate::channels::{CONTINGENCY, JOINT_STATE, VISUAL_FEATURES};
 use crate::contingency::{ContingencyModel, Features};
+use crate::nn::activation::sigmoid;
 
 /// Runs the classifier on every frame's features.
 pub struct ContingencyNode {
@@ -39,7 +40,8 @@ impl ContingencyNode {
                     histogram: v.histogram,
                     mu: j.position,
                 };
-                (self.model.logit(&f), self.model.probability(&f))
+                let logit = self.model.logit(&f);
+                (logit, sigmoid(logit))
             }
             None => (f64::NEG_INFINITY, 0.0),
         };

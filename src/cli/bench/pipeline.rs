@@ -5,6 +5,7 @@
 
 use std::sync::{Arc, Mutex};
 
+use actors::contingency::ContingencyModel;
 use actors::pipeline::{run_trial, TrialSpec};
 use sim::{SceneConfig, SceneKind};
 
@@ -43,12 +44,12 @@ struct Measured {
     peak: f64,
 }
 
-fn measure(scene: SceneKind, seed: u64) -> anyhow::Result<Measured> {
-    let spec = TrialSpec::new(
-        SceneConfig::new(scene, seed),
-        seed,
-        super::super::config::load_contingency(None)?,
-    );
+fn measure(
+    scene: SceneKind,
+    seed: u64,
+    contingency: &ContingencyModel,
+) -> anyhow::Result<Measured> {
+    let spec = TrialSpec::new(SceneConfig::new(scene, seed), seed, contingency.clone());
     let samples = Arc::new(Mutex::new(Vec::new()));
     let tap = {
         let samples = Arc::clone(&samples);
@@ -84,6 +85,7 @@ fn measure(scene: SceneKind, seed: u64) -> anyhow::Result<Measured> {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
+    let contingency = super::super::config::load_contingency(None)?;
     let scenes = [SceneKind::Mirror, SceneKind::Robot, SceneKind::Human];
     println!(
         "| trial (lock-step, in-process) | verdict   | sim s | wall s | x real time (goal ≥ 30) | frames/s | RSS MiB at 25/50/75/100 % | peak MiB |"
@@ -93,7 +95,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     for scene in scenes {
         let mut walls = Vec::new();
         for seed in 1..=a.trials.max(1) {
-            let m = measure(scene, seed)?;
+            let m = measure(scene, seed, &contingency)?;
             println!(
                 "| {} seed {seed} | {} | {:.1} | {:.2} | {:.1}x | {:.0} | {} | {:.0} |",
                 m.scene,
