@@ -1,6 +1,6 @@
 //! The pipeline as real processes over LCM udpm (loopback, `ttl=0`): every actor its own
 //! `selfother actor NAME`, the simulator in lock-step behind a barrier on `SELF_EVIDENCE`,
-//! `selfother record` writing the run. The mirror reaches a verdict and another robot is "other";
+//! `selfother record` writing the run. The mirror ends "self" and another robot "other";
 //! replaying the mirror log's camera and joints (no simulator) through fresh actor processes
 //! gives the recorded `SELF_EVIDENCE` messages bit for bit. And under `selfother launch`,
 //! killing the forward model while it trains: the launcher restarts it, the trial still
@@ -198,14 +198,14 @@ fn live_trial(scene: &str, port: u16, log: &Path) {
 }
 
 #[test]
-fn mirror_decides_robot_is_other_and_the_replay_matches_bit_for_bit() {
+fn mirror_is_self_robot_is_other_and_the_replay_matches_bit_for_bit() {
     let d = dir("pipeline_process");
     let mirror_log = d.join("mirror.lcm");
     live_trial("mirror", 7681, &mirror_log);
     let live = logged(&mirror_log, "SELF_EVIDENCE");
-    assert_ne!(
+    assert_eq!(
         verdict(&live).0,
-        SelfEvidence::VERDICT_UNDECIDED,
+        SelfEvidence::VERDICT_SELF,
         "{:?}",
         verdict(&live)
     );

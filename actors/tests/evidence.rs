@@ -2,7 +2,7 @@
 //! answers, the leak's boundedness, thresholds held for a minimum time, and each of the
 //! paper's three outcomes driven end to end.
 
-use actors::evidence::likelihood::{ln_p_cont, log_likelihood};
+use actors::evidence::likelihood::{ln_p_cont, log_likelihood, robust_log_likelihood};
 use actors::evidence::{
     Decider, Evidence, EvidenceConfig, EvidenceError, Learning, NormSpace, Observation, Phase,
     Reason, Request, Verdict,
@@ -29,9 +29,12 @@ fn log_likelihood_known_answers() {
 
 #[test]
 fn leaky_mean_known_answer_and_bounded() {
+    // The paper's Gaussian L_i (no outlier process); gaps of up to 1 s count in full.
     let cfg = EvidenceConfig {
         tau: 1.0,
         k: 0.5,
+        outlier_probability: 0.0,
+        max_gap: 1.0,
         ..Default::default()
     };
     let mut ev = Evidence::new(cfg.clone());
@@ -51,6 +54,62 @@ fn leaky_mean_known_answer_and_bounded() {
     }
     let x = log_likelihood(&[0.01, 0.02], cfg.sigma_v) + 0.9f64.ln();
     assert!((l - x).abs() < 1e-9, "{l} vs {x}");
+}
+
+#[test]
+fn the_outlier_process_bounds_a_surprise() {
+    let var = 1e-4;
+    // epsilon = 0 is the paper's Gaussian.
+    for e in [0.0, 0.01, 0.3] {
+        assert_eq!(
+            robust_log_likelihood(&[e, 0.0], var, 0.0),
+            log_likelihood(&[e, 0.0], var)
+        );
+    }
+    // Known answer at a perfect prediction: ln(0.95 / (2 pi var) + 0.05).
+    let want = (0.95 / (std::f64::consts::TAU * var) + 0.05f64).ln();
+    assert!((robust_log_likelihood(&[0.0, 0.0], var, 0.05) - want).abs() < 1e-12);
+    // A 100 px miss costs about ln 0.05, not -½ |e|²/var (-200 here).
+    let far = robust_log_likelihood(&[0.2, 0.0], var, 0.05);
+    assert!((far - 0.05f64.ln()).abs() < 1e-9, "{far}");
+    assert!(log_likelihood(&[0.2, 0.0], var) < -190.0);
+    // Still monotone in the error.
+    let mut last = f64::INFINITY;
+    for i in 0..50 {
+        let l = robust_log_likelihood(&[f64::from(i) * 0.002, 0.0], var, 0.05);
+        assert!(l <= last && l.is_finite());
+        last = l;
+    }
+}
+
+#[test]
+fn a_pause_neither_erases_the_evidence_nor_hands_it_to_the_next_sample() {
+    let cfg = EvidenceConfig::default();
+    let mut ev = Evidence::new(cfg.clone());
+    let mut l = 0.0;
+    for i in 0..30 {
+        l = ev.update(f64::from(i) / 30.0, &[0.0, 0.0], 1e-4, 1.0).l;
+    }
+    // Nothing seen for 5 s, then one bad blob: it weighs as one sample after max_gap.
+    let bad = ev.update(6.0, &[0.2, 0.0], 1e-4, 1.0);
+    let w = 1.0 - (-cfg.max_gap / cfg.tau).exp();
+    assert!((bad.l - (l + w * (bad.l_i - l))).abs() < 1e-12);
+    assert!(bad.p_norm > 0.8, "one surprise after a pause: {bad:?}");
+}
+
+#[test]
+fn p_self_starts_undecided() {
+    let ev = Evidence::new(EvidenceConfig::default());
+    assert_eq!(ev.p_self(), 0.5);
+    let bad = |f: fn(&mut EvidenceConfig)| {
+        let mut c = EvidenceConfig::default();
+        f(&mut c);
+        c.validate().is_err()
+    };
+    assert!(bad(|c| c.p_self_prior = 1.5));
+    assert!(bad(|c| c.outlier_probability = 1.0));
+    assert!(bad(|c| c.max_gap = 0.0));
+    assert!(bad(|c| c.fit_ratio_bound = f64::NAN));
 }
 
 #[test]
@@ -101,6 +160,7 @@ fn p_self_smooths_with_k() {
         k: 0.1,
         log_min: -100.0,
         log_max: -99.0,
+        p_self_prior: 0.0,
         ..Default::default()
     };
     let mut ev = Evidence::new(cfg.clone());
@@ -118,16 +178,37 @@ fn p_self_smooths_with_k() {
 
 #[test]
 fn thresholds_must_be_held() {
-    let mut d = Decider::new(0.8, 0.2, 2.0);
+    let mut d = Decider::new(0.8, 0.2, 2.0, 1);
     assert_eq!(d.observe(0.0, 0.9), None);
     assert_eq!(d.observe(1.9, 0.9), None);
     assert_eq!(d.observe(1.95, 0.5), None, "a dip resets the clock");
     assert_eq!(d.observe(2.0, 0.85), None);
     assert_eq!(d.observe(3.99, 0.85), None);
     assert_eq!(d.observe(4.0, 0.8), Some(Verdict::SelfAgent));
-    let mut d = Decider::new(0.8, 0.2, 2.0);
+    let mut d = Decider::new(0.8, 0.2, 2.0, 1);
     assert_eq!(d.observe(10.0, 0.1), None);
     assert_eq!(d.observe(12.0, 0.2), Some(Verdict::Other));
+}
+
+#[test]
+fn thresholds_must_be_held_over_enough_samples() {
+    // Two samples either side of a pause do not hold a threshold: the third one does.
+    let mut d = Decider::new(0.8, 0.2, 2.0, 3);
+    assert_eq!(d.observe(0.0, 0.9), None);
+    assert_eq!(d.observe(5.0, 0.9), None, "2 s held, but over 2 samples");
+    assert_eq!(d.observe(5.1, 0.9), Some(Verdict::SelfAgent));
+    let mut d = Decider::new(0.8, 0.2, 2.0, 3);
+    assert_eq!(d.observe(0.0, 0.1), None);
+    assert_eq!(d.observe(0.1, 0.1), None);
+    assert_eq!(d.observe(0.2, 0.1), None, "3 samples, but not 2 s");
+    assert_eq!(
+        d.observe(0.3, 0.5),
+        None,
+        "a return between the thresholds resets both"
+    );
+    assert_eq!(d.observe(2.4, 0.1), None);
+    assert_eq!(d.observe(4.4, 0.1), None);
+    assert_eq!(d.observe(4.5, 0.1), Some(Verdict::Other));
 }
 
 /// A stream of observations at 30 Hz from `t0` s for `secs` s, until a request or a decision.
@@ -222,9 +303,14 @@ fn collection_stops_at_n_s_and_asks_to_train() {
     assert_eq!(m.status().phase, Phase::Training);
 }
 
+/// The hand waving sideways: its positions spread by about 0.07 (rms).
+fn waving(t: f64) -> Option<[f64; 2]> {
+    Some([0.7 + 0.1 * (3.0 * t).sin(), 0.6])
+}
+
 fn trained_machine() -> Learning {
     let mut m = Learning::new(EvidenceConfig::default()).unwrap();
-    let reqs = drive(&mut m, 0.0, 10.0, |_| (HAND, None, 0.95));
+    let reqs = drive(&mut m, 0.0, 10.0, |t| (waving(t), None, 0.95));
     assert_eq!(reqs.len(), 1);
     m
 }
@@ -241,9 +327,30 @@ fn outcome_2_model_that_cannot_fit_is_other() {
 }
 
 #[test]
+fn outcome_2_fit_error_is_judged_against_the_spread_of_the_samples() {
+    // The waving hand spreads 0.07: a fit error of 0.02 leaves 28 % unexplained (> 22 %),
+    // though it is within the live error bound (0.05).
+    let mut m = trained_machine();
+    m.trained(7_000_000, 0.02).unwrap();
+    let d = m.decision().unwrap();
+    assert_eq!(
+        (d.verdict, d.reason),
+        (Verdict::Other, Reason::ModelErrorHigh)
+    );
+    let mut m = trained_machine();
+    m.trained(7_000_000, 0.012).unwrap();
+    assert_eq!(m.phase(), Phase::Evaluating);
+    // A hand that never moved cannot be told from anything else: outcome 2 whatever the fit.
+    let mut m = Learning::new(EvidenceConfig::default()).unwrap();
+    drive(&mut m, 0.0, 10.0, |_| (HAND, None, 0.95));
+    m.trained(7_000_000, 1e-6).unwrap();
+    assert_eq!(m.decision().unwrap().reason, Reason::ModelErrorHigh);
+}
+
+#[test]
 fn outcome_2_error_that_stays_high_is_other() {
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.01).unwrap();
+    m.trained(7_000_000, 0.005).unwrap();
     assert_eq!(m.phase(), Phase::Evaluating);
     drive(&mut m, 7.0, 5.0, |_| (HAND, Some([0.15, -0.1]), 0.95));
     let d = m.decision().unwrap();
@@ -257,7 +364,7 @@ fn outcome_2_error_that_stays_high_is_other() {
 #[test]
 fn evaluation_waits_until_the_hand_was_seen_and_ignores_a_few_outliers() {
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.01).unwrap();
+    m.trained(7_000_000, 0.005).unwrap();
     // The arm pauses: nothing seen for 3 s, longer than eval_time; still evaluating.
     drive(&mut m, 7.0, 3.0, |_| (None, None, 0.0));
     assert_eq!(m.phase(), Phase::Evaluating);
@@ -272,7 +379,7 @@ fn evaluation_waits_until_the_hand_was_seen_and_ignores_a_few_outliers() {
 #[test]
 fn evaluation_gives_up_when_the_hand_is_never_seen() {
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.01).unwrap();
+    m.trained(7_000_000, 0.005).unwrap();
     drive(&mut m, 7.0, 11.0, |_| (None, None, 0.0));
     let d = m.decision().unwrap();
     assert_eq!(
@@ -286,7 +393,7 @@ fn evaluation_gives_up_when_the_hand_is_never_seen() {
 #[test]
 fn outcome_3_small_error_accumulates_to_self() {
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.01).unwrap();
+    m.trained(7_000_000, 0.005).unwrap();
     drive(&mut m, 7.0, 30.0, |t| {
         (HAND, Some([0.01 * t.sin(), 0.005]), 0.95)
     });
@@ -308,7 +415,7 @@ fn outcome_3_small_error_accumulates_to_self() {
 #[test]
 fn surprises_after_a_good_start_give_low_evidence() {
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.01).unwrap();
+    m.trained(7_000_000, 0.005).unwrap();
     // Good for the evaluation window, then the observation drifts off the prediction.
     drive(&mut m, 7.0, 40.0, |t| {
         let e = if t < 9.5 { 0.01 } else { 0.2 };
@@ -322,7 +429,7 @@ fn surprises_after_a_good_start_give_low_evidence() {
 fn bad_input_is_refused() {
     let mut m = Learning::new(EvidenceConfig::default()).unwrap();
     assert!(matches!(
-        m.trained(0, 0.01),
+        m.trained(0, 0.005),
         Err(EvidenceError::NotTraining {
             phase: Phase::Observing
         })

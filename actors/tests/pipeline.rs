@@ -116,13 +116,13 @@ fn garbage_on_every_input_is_counted_and_the_actors_go_on() {
     assert_eq!(camera.dropped, 1, "the wrong-size frame was dropped");
 }
 
-/// The paper's result, not reached yet: perception finds false motion on repeating textures
-/// and the view-blind contingency classifier passes too few mirror frames (README, Status).
+/// The paper's result (Sec. 3.1): the robot recognises itself in the mirror, by outcome 3.
 #[test]
-#[ignore = "the paper's mirror result is not reached yet (README, Status)"]
 fn the_mirror_is_self() {
-    let (_, verdict) = trial_messages(&spec(SceneKind::Mirror, 1), SELF_EVIDENCE);
+    let (e, verdict) = trial_messages(&spec(SceneKind::Mirror, 1), SELF_EVIDENCE);
     assert_eq!(verdict, "self");
+    let last = SelfEvidence::decode(e.last().unwrap()).unwrap();
+    assert!(last.reason.starts_with("outcome 3"), "{last:?}");
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! `selfother demo`: one trial, every actor in this process on the in-process bus, the
-//! simulator in lock-step; a live progress line, then the verdict, the figures and
-//! `summary.json` in `--out`.
+//! simulator in lock-step; a live progress line, then the verdict, the figures,
+//! `summary.json` and `frames.csv` in `--out`.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -23,7 +23,7 @@ pub struct Args {
     /// the forward model's initialisation.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Where the figures and summary.json go.
+    /// Where the figures, summary.json and frames.csv go.
     #[arg(long, default_value = "out/demo")]
     out: PathBuf,
     #[command(flatten)]
@@ -87,6 +87,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     );
     let path = a.out.join("summary.json");
     summary.write(&path)?;
+    let csv = a.out.join("frames.csv");
+    crate::report::csv::write_frames(&trace.frames, &csv)
+        .with_context(|| format!("writing {}", csv.display()))?;
 
     println!(
         "verdict: {}{} — {}",
@@ -108,7 +111,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             None => "not trained".into(),
         }
     );
-    for f in figures.iter().chain([&path]) {
+    for f in figures.iter().chain([&path, &csv]) {
         println!("  {}", f.display());
     }
     Ok(())

@@ -1,7 +1,8 @@
 //! What a trial leaves behind for people: its trace from the bus ([`collect`]), the figures
-//! ([`plots`]) and `summary.json` ([`summary`]).
+//! ([`plots`]), `summary.json` ([`summary`]) and `frames.csv` ([`csv`]).
 
 pub mod collect;
+pub mod csv;
 pub mod plots;
 pub mod summary;
 pub mod trace;

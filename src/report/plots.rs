@@ -109,7 +109,7 @@ pub struct Thresholds {
     pub delta: f64,
     /// |e_v| above it is an outlier and starts learning (normalised units).
     pub outlier_bound: f64,
-    /// Mean |e_v| after training above it means "the model cannot explain it".
+    /// The median |e_v| while evaluating above it means "the model cannot explain it".
     pub error_bound: f64,
 }
 
@@ -658,7 +658,7 @@ fn evidence_figure(root: &Area<'_>, trace: &TrialTrace, th: &Thresholds) -> Resu
         ),
         (
             Mark::Dashed(C_OTHER),
-            format!("error bound {} (model fit)", th.error_bound),
+            format!("error bound {} (evaluation)", th.error_bound),
         ),
     ];
     legend(&side, &e)?;

@@ -18,7 +18,8 @@ pub struct FrameRow {
     pub e_p: f64,
     /// |e_v| = |s_v - g(mu)| in normalised image units; `None` without s_v or a model.
     pub e_v: Option<f64>,
-    /// The smoothed self probability p_self (0 until evidence accumulates).
+    /// The smoothed self probability p_self (its prior, 0.5 by default, until evidence
+    /// accumulates).
     pub p_self: f64,
     /// p_norm, the normalised accumulated log-evidence.
     pub p_norm: f64,

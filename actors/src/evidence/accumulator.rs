@@ -7,11 +7,13 @@
 //!
 //! L ← L + w (x_i − L),  w = 1 − exp(−Δt/tau),
 //!
-//! with Δt the time since the previous visual sample (the first sample sets L = x_1). It is
-//! the leaky sum Σ e^{−(t−t_i)/tau} x_i divided by its weights, so: it stays within the range
-//! of the x_i (LOGMIN/LOGMAX keep one meaning whatever the frame rate), it forgets at a rate set
-//! in seconds (replays at any speed give the same L for the same stamps), it needs no buffer,
-//! and a single surprise decays smoothly instead of dropping out of a window at once.
+//! with Δt the time since the previous visual sample, at most `max_gap` (the first sample sets
+//! L = x_1). It is the leaky sum Σ e^{−(t−t_i)/tau} x_i divided by its weights, with time
+//! counted only while the hand is seen, so: it stays within the range of the x_i
+//! (LOGMIN/LOGMAX keep one meaning whatever the frame rate), it forgets at a rate set in
+//! seconds (replays at any speed give the same L for the same stamps), it needs no buffer, a
+//! single surprise decays smoothly instead of dropping out of a window at once, and a pause
+//! in which nothing is seen neither erases the evidence nor hands it to the next sample.
 //!
 //! **p_norm in log space by default.** The paper writes p_norm = (exp(L) − LOGMIN)/(LOGMAX −
 //! LOGMIN). With L a mean log-density, exp(L) is a geometric-mean likelihood — finite, but
@@ -25,7 +27,7 @@
 //! Then p_self ← p_self + K (p_norm − p_self) per visual sample (Alg. 1 line 29).
 
 use super::config::{EvidenceConfig, NormSpace};
-use super::likelihood::{ln_p_cont, log_likelihood};
+use super::likelihood::{ln_p_cont, robust_log_likelihood};
 
 /// The numbers of one evidence update.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,15 +55,15 @@ pub struct Evidence {
 }
 
 impl Evidence {
-    /// Empty evidence: no L yet, p_norm = p_self = 0 (Alg. 1 line 2 sets L = 0; we start
-    /// "not yet self" so that self must be earned).
+    /// Empty evidence: no L yet, p_norm = 0, p_self = the configured prior (undecided, 0.5, by
+    /// default; Alg. 1 line 2 sets L = 0).
     pub fn new(cfg: EvidenceConfig) -> Self {
         Self {
+            p_self: cfg.p_self_prior,
             cfg,
             l: None,
             last_t: 0.0,
             p_norm: 0.0,
-            p_self: 0.0,
         }
     }
 
@@ -99,13 +101,14 @@ impl Evidence {
     /// config), classifier output `p_cont`. The caller checks that inputs are finite.
     pub fn update(&mut self, t: f64, e_v: &[f64; 2], variance: f64, p_cont: f64) -> EvidenceSample {
         let var = variance.max(self.cfg.sigma_v_floor);
-        let l_i = log_likelihood(e_v, var);
+        let l_i = robust_log_likelihood(e_v, var, self.cfg.outlier_probability);
         let lnp = ln_p_cont(p_cont, self.cfg.p_cont_floor);
         let x = l_i + lnp;
         let l = match self.l {
             None => x,
             Some(l) => {
-                let w = 1.0 - (-(t - self.last_t).max(0.0) / self.cfg.tau).exp();
+                let dt = (t - self.last_t).clamp(0.0, self.cfg.max_gap);
+                let w = 1.0 - (-dt / self.cfg.tau).exp();
                 l + w * (x - l)
             }
         };

@@ -27,10 +27,21 @@ pub struct EvidenceConfig {
     /// Floor on any Sigma_v used in L_i, so a collapsed MDN kernel cannot make L_i explode.
     /// Default 1e-4 (a standard deviation of 6 px).
     pub sigma_v_floor: f64,
-    /// p(cont) is clamped to at least this before ln p(cont) (ln 0 = −∞). Default 1e-6.
+    /// epsilon: the probability that s_v is not the hand but anything in the image (the
+    /// outlier process of [`super::likelihood::robust_log_likelihood`]); 0 is the paper's
+    /// Gaussian. Default 0.05: L_i ≥ ln 0.05 ≈ −3.
+    pub outlier_probability: f64,
+    /// p(cont) is clamped to at least this before ln p(cont) (ln 0 = −∞). Default 1e-6: a
+    /// hand seen moving while the classifier is sure the motion is not ours costs up to 13.8,
+    /// more than a good prediction earns (≈ 7): what the position alone cannot tell (an
+    /// imitator's hand near where ours would be) the timing of the motion can.
     pub p_cont_floor: f64,
     /// Time constant of the leaky accumulation of L, s. Default 1.
     pub tau: f64,
+    /// At most this much time, s, between two visual samples counts towards forgetting: while
+    /// nothing is seen (the arm pauses) the evidence is kept, not decayed, so the first sample
+    /// after a pause weighs like any other. Default 0.1 (3 frames at 30 Hz).
+    pub max_gap: f64,
     /// How p_norm reads LOGMIN/LOGMAX. Default `log`.
     pub norm_space: NormSpace,
     /// LOGMIN (Alg. 1 line 28). Default 0: in log space, a mean log-evidence of 0 is a
@@ -39,6 +50,10 @@ pub struct EvidenceConfig {
     /// LOGMAX (Alg. 1 line 28). Default 4: about the log-density of a perfect prediction at
     /// the default Sigma_v (−ln(2π · 0.0025) ≈ 4.15), less a little ln p(cont).
     pub log_max: f64,
+    /// p_self before any evidence. Default 0.5: undecided, so that neither verdict can be
+    /// reached without evidence (Alg. 1 starts from L = 0; a start at 0 would be "other"
+    /// before the first sample).
+    pub p_self_prior: f64,
     /// K, the smoothing ("Kalman") gain of p_self per visual sample. Default 0.05.
     pub k: f64,
     /// p_self at or above this, held for `hold` seconds, decides "self". Default 0.8.
@@ -47,6 +62,9 @@ pub struct EvidenceConfig {
     pub other_threshold: f64,
     /// Minimum time a threshold must be held, s. Default 2.
     pub hold: f64,
+    /// … and minimum number of visual samples it must be held over (p_self only moves when
+    /// the hand is seen). Default 15 (half a second of seen motion at 30 Hz).
+    pub hold_samples: usize,
     /// A visual error |e_v| above this is an outlier and starts learning (Alg. 1 line 30).
     /// Default 0.1 (64 px across). Without a model every visual sample is an outlier.
     pub outlier_bound: f64,
@@ -62,14 +80,23 @@ pub struct EvidenceConfig {
     /// After training, the visual error is watched this long, s, before evidence accumulates.
     /// Default 2.
     pub eval_time: f64,
-    /// … and until this many frames with a visual error were seen (the arm may be pausing
-    /// between goals when the model arrives, and nothing is seen while it does). Default 10.
+    /// … and until this many contingent frames (p(cont) > delta) with a visual error were
+    /// seen (the arm may be pausing between goals when the model arrives, and nothing is seen
+    /// while it does). Default 10.
     pub eval_min_samples: usize,
     /// … but no longer than this, s: a model whose hand is never seen is outcome 2.
     /// Default 10.
     pub eval_timeout: f64,
-    /// Outcome 2 when the training fit error, or the mean |e_v| over `eval_time`, exceeds
-    /// this. Default 0.05 (32 px across).
+    /// Outcome 2 when the training fit error (the median |g(s_p) − s_v| over the training
+    /// samples) exceeds this fraction of the samples' spread (the rms distance of s_v from
+    /// their mean): how much of where the hand went the model leaves unexplained, whatever
+    /// the hand's size in the image. Default 0.22: measured on the simulator (seeds 1–9), the
+    /// own hand (mirror at 6 placements, sync) gave 0.07–0.18 and another agent's (robot,
+    /// human) 0.22–0.45: an asynchronous hand can be fitted only on average. The margin is
+    /// narrow: 2 of 100 robot trials pass it (README, Experiments).
+    pub fit_ratio_bound: f64,
+    /// Outcome 2 when the median live |e_v| while evaluating exceeds this. Default 0.05 (32 px
+    /// across): the live error includes the belief's lag and perception's wrong blobs.
     pub error_bound: f64,
 }
 
@@ -78,15 +105,19 @@ impl Default for EvidenceConfig {
         Self {
             sigma_v: 0.0025,
             sigma_v_floor: 1e-4,
+            outlier_probability: 0.05,
             p_cont_floor: 1e-6,
             tau: 1.0,
+            max_gap: 0.1,
             norm_space: NormSpace::Log,
             log_min: 0.0,
             log_max: 4.0,
+            p_self_prior: 0.5,
             k: 0.05,
             self_threshold: 0.8,
             other_threshold: 0.2,
             hold: 2.0,
+            hold_samples: 15,
             outlier_bound: 0.1,
             delta: 0.5,
             n_samples: 200,
@@ -95,6 +126,7 @@ impl Default for EvidenceConfig {
             eval_time: 2.0,
             eval_min_samples: 10,
             eval_timeout: 10.0,
+            fit_ratio_bound: 0.22,
             error_bound: 0.05,
         }
     }
@@ -112,8 +144,10 @@ impl EvidenceConfig {
             ("sigma_v_floor", self.sigma_v_floor),
             ("p_cont_floor", self.p_cont_floor),
             ("tau", self.tau),
+            ("max_gap", self.max_gap),
             ("outlier_bound", self.outlier_bound),
             ("collect_timeout", self.collect_timeout),
+            ("fit_ratio_bound", self.fit_ratio_bound),
             ("error_bound", self.error_bound),
         ] {
             if !pos(v) {
@@ -131,6 +165,9 @@ impl EvidenceConfig {
         if !(self.log_min.is_finite() && self.log_max.is_finite() && self.log_min < self.log_max) {
             return bad("log_min");
         }
+        if !(nonneg(self.p_self_prior) && self.p_self_prior <= 1.0) {
+            return bad("p_self_prior");
+        }
         if !(pos(self.k) && self.k <= 1.0) {
             return bad("k");
         }
@@ -145,6 +182,9 @@ impl EvidenceConfig {
         }
         if self.n_samples == 0 {
             return bad("n_samples");
+        }
+        if !(nonneg(self.outlier_probability) && self.outlier_probability < 1.0) {
+            return bad("outlier_probability");
         }
         if self.p_cont_floor >= 1.0 {
             return bad("p_cont_floor");

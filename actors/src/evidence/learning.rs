@@ -12,10 +12,12 @@
 //!   `collect_timeout` s. Fewer than `min_samples` → **outcome 1**: other, nothing contingent
 //!   to learn from. Otherwise the machine emits [`Request::Train`] with the samples.
 //! - **Training**: the caller trains the forward model (an external event) and reports
-//!   [`Learning::trained`] with the fit error. A fit error above `error_bound` → **outcome 2**.
-//! - **Evaluating**: for `eval_time` s, and until `eval_min_samples` frames showed the hand
-//!   (at most `eval_timeout` s), the live |e_v| is watched; its median above `error_bound` (or no
-//!   visual sample at all) → **outcome 2**: a model was learnt but does not predict what is seen.
+//!   [`Learning::trained`] with the fit error. A fit error above `fit_ratio_bound` times the
+//!   samples' spread → **outcome 2**.
+//! - **Evaluating**: for `eval_time` s, and until `eval_min_samples` contingent frames
+//!   (p(cont) > delta, as the training samples) showed the hand (at most `eval_timeout` s), the
+//!   live |e_v| is watched; its median above `error_bound` (or no such frame at all) →
+//!   **outcome 2**: a model was learnt but does not predict what is seen.
 //! - **Accumulating**: the evidence (L, p_norm, p_self) accumulates from a fresh start; p_self
 //!   held above the self threshold → **outcome 3**: self; held below the other threshold →
 //!   other. Outliers here are surprises that lower p_self; they do not restart learning.
@@ -124,6 +126,8 @@ pub struct Learning {
     start: Option<i64>,
     phase_start: i64,
     samples: Vec<Sample>,
+    /// The rms distance of the last training set's s_v from their mean.
+    spread: f64,
     /// |e_v| of the frames seen while evaluating.
     eval_errors: Vec<f64>,
     evidence: Evidence,
@@ -141,11 +145,33 @@ fn norm(e: &[f64; 2]) -> f64 {
     e[0].hypot(e[1])
 }
 
+/// The rms distance of the samples' s_v from their mean (0 for no samples).
+fn spread(samples: &[Sample]) -> f64 {
+    if samples.is_empty() {
+        return 0.0;
+    }
+    let n = samples.len() as f64;
+    let mean = samples
+        .iter()
+        .fold([0.0; 2], |m, s| [m[0] + s.s_v[0] / n, m[1] + s.s_v[1] / n]);
+    let ms = samples
+        .iter()
+        .map(|s| (s.s_v[0] - mean[0]).powi(2) + (s.s_v[1] - mean[1]).powi(2))
+        .sum::<f64>()
+        / n;
+    ms.sqrt()
+}
+
 impl Learning {
     /// A machine in `Observing`, no model yet.
     pub fn new(cfg: EvidenceConfig) -> Result<Self, EvidenceError> {
         cfg.validate()?;
-        let decider = Decider::new(cfg.self_threshold, cfg.other_threshold, cfg.hold);
+        let decider = Decider::new(
+            cfg.self_threshold,
+            cfg.other_threshold,
+            cfg.hold,
+            cfg.hold_samples,
+        );
         Ok(Self {
             evidence: Evidence::new(cfg.clone()),
             decider,
@@ -154,6 +180,7 @@ impl Learning {
             start: None,
             phase_start: 0,
             samples: Vec::new(),
+            spread: 0.0,
             eval_errors: Vec::new(),
             last: None,
             last_utime: None,
@@ -250,7 +277,9 @@ impl Learning {
             Phase::Collecting => Ok(self.collect(o, elapsed)),
             Phase::Training | Phase::Decided => Ok(None),
             Phase::Evaluating => {
-                if let Some(e) = o.e_v {
+                // Judged on contingent frames, as it was trained on them: a flicker seen while
+                // the arm is still says nothing of the model.
+                if let Some(e) = o.e_v.filter(|_| o.p_cont > self.cfg.delta) {
                     self.eval_errors.push(norm(&e));
                 }
                 let seen_enough = self.eval_errors.len() >= self.cfg.eval_min_samples;
@@ -304,11 +333,13 @@ impl Learning {
             return None;
         }
         self.enter(Phase::Training, o.utime);
+        self.spread = spread(&self.samples);
         Some(Request::Train(std::mem::take(&mut self.samples)))
     }
 
     /// The forward model was trained at `utime` µs with fit error `fit_error` (median |ŝ − s_v|
-    /// on the samples, normalised units). Only valid in `Training`.
+    /// on the samples, normalised units). Only valid in `Training`. Outcome 2 unless the fit
+    /// error is below `fit_ratio_bound` times the samples' spread.
     pub fn trained(&mut self, utime: i64, fit_error: f64) -> Result<(), EvidenceError> {
         if self.phase != Phase::Training {
             return Err(EvidenceError::NotTraining { phase: self.phase });
@@ -316,7 +347,7 @@ impl Learning {
         if !fit_error.is_finite() || fit_error < 0.0 {
             return Err(EvidenceError::NonFinite { field: "fit_error" });
         }
-        if fit_error > self.cfg.error_bound {
+        if fit_error >= self.cfg.fit_ratio_bound * self.spread {
             self.decide(Verdict::Other, Reason::ModelErrorHigh, utime);
         } else {
             self.eval_errors.clear();

@@ -2,12 +2,42 @@
 //! line 26): L_i = −½ (e_vᵀ Sigma_v⁻¹ e_v + ln det Sigma_v + n ln 2π), with Sigma_v isotropic
 //! (the MDN's kernels are, Sec. 3), so e_vᵀ Sigma_v⁻¹ e_v = |e_v|²/sigma² and
 //! ln det Sigma_v = n ln sigma².
+//!
+//! **With an outlier process** ([`robust_log_likelihood`]): perception reports the largest
+//! moving blob, and now and then that is the forearm, a reflection or a shadow rather than the
+//! hand. The Gaussian alone scores such a frame −½|e_v|²/sigma² — −160 for a 100 px miss at
+//! sigma = 6 px — and one of them outweighs seconds of good predictions. So the observation
+//! model is a mixture: with probability 1 − epsilon s_v is the hand, N(g(mu), Sigma_v); with
+//! probability epsilon it is anything in the image, uniform over the normalised image
+//! [0, 1]² (density 1):
+//!
+//! L_i = ln((1 − epsilon) N(e_v; 0, Sigma_v) + epsilon).
+//!
+//! A surprise still costs (L_i ≥ ln epsilon, far below a good prediction's ≈ 7), but a bounded
+//! amount; a model that never predicts scores ln epsilon on every frame. epsilon = 0 is the
+//! paper's formula.
 
 /// L_i for an error `e_v` (any dimension n) and isotropic variance `variance` (> 0).
 pub fn log_likelihood(e_v: &[f64], variance: f64) -> f64 {
     let n = e_v.len() as f64;
     let sq: f64 = e_v.iter().map(|e| e * e).sum();
     -0.5 * (sq / variance + n * variance.ln() + n * std::f64::consts::TAU.ln())
+}
+
+/// L_i under the outlier mixture: ln((1 − epsilon) exp(L_gauss) + epsilon), computed without
+/// overflow or underflow; `epsilon` in [0, 1).
+pub fn robust_log_likelihood(e_v: &[f64], variance: f64, epsilon: f64) -> f64 {
+    let inlier = (1.0 - epsilon).ln() + log_likelihood(e_v, variance);
+    if epsilon <= 0.0 {
+        return inlier;
+    }
+    let outlier = epsilon.ln();
+    let (hi, lo) = if inlier > outlier {
+        (inlier, outlier)
+    } else {
+        (outlier, inlier)
+    };
+    hi + (lo - hi).exp().ln_1p()
 }
 
 /// ln p(cont), with p clamped to [floor, 1] so that a certain "not contingent" gives a large

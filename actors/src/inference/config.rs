@@ -14,9 +14,13 @@ pub struct InferenceConfig {
     /// Sigma_p: proprioceptive variance, rad² (Alg. 1 line 11). Default 0.1 (Oliver et al.'s
     /// iCub code).
     pub sigma_p: f64,
-    /// Sigma_v: visual variance in normalised image units² (Alg. 1 line 16). Default 0.02,
-    /// about (90 px)²: the iCub code's 1e4 px² perception variance, rescaled to our [0, 1]
-    /// coordinates and tightened, since our Jacobians are smaller than in pixels.
+    /// Sigma_v: visual variance in normalised image units² (Alg. 1 line 16). Default 1: the
+    /// visual term J^T e_v / Sigma_v still pulls the belief towards the seen hand, but gently.
+    /// The MDN's Jacobian is large and changes fast where its kernels are narrow, and with the
+    /// iCub code's 1e4 px² (0.02 here) the belief and the action flipped sign frame to frame
+    /// (the action saturated at ±max_velocity, measured on the mirror scene), which moved the
+    /// arm off the learnt wave and made the model's error, not the scene, decide the trial.
+    /// Oliver et al. found the same trade-off: the variances must absorb the robot's own noise.
     pub sigma_v: f64,
     /// Sigma_mu: variance of the attractor prior p(mu'|mu, rho) (Alg. 1 line 21). Default 1.
     pub sigma_mu: f64,
@@ -51,7 +55,7 @@ impl Default for InferenceConfig {
     fn default() -> Self {
         Self {
             sigma_p: 0.1,
-            sigma_v: 0.02,
+            sigma_v: 1.0,
             sigma_mu: 1.0,
             action_gain: 500.0,
             action_damping: 15.0,

@@ -27,15 +27,21 @@ pub struct GoalConfig {
     pub pause_min: f64,
     pub pause_max: f64,
     /// Once a forward model exists, the goals are image positions, g(stroke end), reached
-    /// through the image attractor (the paper's setting); `false` keeps the joint-space
-    /// attractor throughout. Default true.
+    /// through the image attractor (the paper's setting), if `true`. Default false: the
+    /// joint-space attractor throughout. The image attractor moves the joints along
+    /// J⁺ (g(rho) − g(mu)), which spreads the motion over all seven joints, in directions the
+    /// left/right wave never explored and where the forward model only extrapolates: on the
+    /// mirror scene the hand then left the trained region and the model's error decided the
+    /// trial (1 % self over 100 trials). With joint goals the arm goes on waving as it did
+    /// while learning, which is what the paper's robot does after training ("continues moving
+    /// the hand left and right until it decides").
     pub in_image: bool,
 }
 
 impl Default for GoalConfig {
     fn default() -> Self {
         Self {
-            in_image: true,
+            in_image: false,
             active: 2.0,
             pause_min: 0.0,
             pause_max: 3.0,
