@@ -2,11 +2,14 @@
 //! answers, the leak's boundedness, thresholds held for a minimum time, and each of the
 //! paper's three outcomes driven end to end.
 
-use actors::evidence::likelihood::{ln_p_cont, log_likelihood, robust_log_likelihood};
+use actors::evidence::likelihood::{
+    ln_p_cont, log_likelihood, mixture_log_likelihood, robust_log_likelihood,
+};
 use actors::evidence::{
     Decider, Evidence, EvidenceConfig, EvidenceError, Learning, NormSpace, Observation, Phase,
     Reason, Request, Verdict,
 };
+use actors::forward_model::Mixture;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_3;
 
@@ -80,6 +83,47 @@ fn the_outlier_process_bounds_a_surprise() {
         assert!(l <= last && l.is_finite());
         last = l;
     }
+}
+
+/// Two kernels: the hand at (0.7, 0.5) (weight 0.7), the forearm at (0.6, 0.4) (0.3).
+fn hand_and_forearm() -> Mixture {
+    Mixture {
+        pi: [0.7, 0.3, 0.0, 0.0],
+        means: [[0.7, 0.5], [0.6, 0.4], [0.0, 0.0], [0.0, 0.0]],
+        log_sigma: [(0.01f64).ln(), (0.01f64).ln(), 0.0, 0.0],
+    }
+}
+
+#[test]
+fn the_mixture_scores_every_view_the_model_learnt() {
+    let m = hand_and_forearm();
+    let var = 1e-4;
+    // At each kernel's mean: ln(pi_i N(0)) (the other kernel is 14 sigma away).
+    for (s_v, pi) in [([0.7, 0.5], 0.7f64), ([0.6, 0.4], 0.3)] {
+        let want = pi.ln() + log_likelihood(&[0.0, 0.0], var);
+        assert!((mixture_log_likelihood(&s_v, &m, var) - want).abs() < 1e-9);
+    }
+    // One kernel of weight 1 is the paper's Gaussian at g.
+    let one = Mixture {
+        pi: [1.0, 0.0, 0.0, 0.0],
+        ..m
+    };
+    let l = mixture_log_likelihood(&[0.72, 0.49], &one, var);
+    assert!((l - log_likelihood(&[0.02, -0.01], var)).abs() < 1e-9);
+    // The kernels' variances are floored: a collapsed kernel does not explode.
+    let tight = Mixture {
+        log_sigma: [-20.0; 4],
+        ..m
+    };
+    let floored = mixture_log_likelihood(&[0.7, 0.5], &tight, var);
+    assert!((floored - (0.7f64.ln() + log_likelihood(&[0.0, 0.0], var))).abs() < 1e-9);
+    // The forearm's view scores well under the mixture; against g (the hand) it is a surprise.
+    let cfg = EvidenceConfig::default();
+    let mut mix = Evidence::new(cfg.clone());
+    let mut kernel = Evidence::new(cfg);
+    let a = mix.update_mixture(0.0, &[0.6, 0.4], &m, 1.0);
+    let b = kernel.update(0.0, &[-0.1, -0.1], 1e-4, 1.0);
+    assert!(a.l_i > 5.0 && b.l_i < -2.9, "{a:?} {b:?}");
 }
 
 #[test]
@@ -229,6 +273,7 @@ fn drive(
             s_v,
             e_v,
             variance: None,
+            mixture: None,
             p_cont,
         };
         if let Some(r) = m.tick(&o).unwrap() {
@@ -440,6 +485,7 @@ fn bad_input_is_refused() {
         s_v: HAND,
         e_v: None,
         variance: None,
+        mixture: None,
         p_cont: 0.9,
     };
     assert_eq!(
@@ -452,6 +498,15 @@ fn bad_input_is_refused() {
             ..o
         }),
         Err(EvidenceError::NonFinite { field: "s_v" })
+    );
+    let mut nan = hand_and_forearm();
+    nan.means[1][0] = f64::NAN;
+    assert_eq!(
+        m.tick(&Observation {
+            mixture: Some(nan),
+            ..o
+        }),
+        Err(EvidenceError::NonFinite { field: "mixture" })
     );
     assert_eq!(m.phase(), Phase::Observing, "refused input changes nothing");
     assert_eq!(m.status().samples, 0);

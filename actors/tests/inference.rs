@@ -123,7 +123,10 @@ fn one_proprioceptive_step_known_answer() {
 
 #[test]
 fn one_visual_step_known_answer() {
-    let cfg = InferenceConfig::default();
+    let cfg = InferenceConfig {
+        sigma_v: 0.02,
+        ..Default::default()
+    };
     let mut ai = ActiveInference::new(cfg.clone(), [0.0; 7]).unwrap();
     let mut jacobian = [[0.0; 7]; 2];
     jacobian[0][1] = 2.0; // dg_x / dmu_2
@@ -275,11 +278,12 @@ fn vision_alone_pulls_the_prediction_onto_the_observation() {
     let m = MirrorModel::new();
     let q = WAVE_START;
     let s_v = m.g(&q);
-    let mut ai = ActiveInference::new(
-        InferenceConfig::default(),
-        add(&q, &[0.0, 0.0, 0.0, 0.15, 0.0, 0.0, 0.0]),
-    )
-    .unwrap();
+    // A tight Sigma_v (the default, 1, pulls 50 times more gently).
+    let cfg = InferenceConfig {
+        sigma_v: 0.02,
+        ..Default::default()
+    };
+    let mut ai = ActiveInference::new(cfg, add(&q, &[0.0, 0.0, 0.0, 0.15, 0.0, 0.0, 0.0])).unwrap();
     let before = dist2(&m.g(&ai.mu()), &s_v);
     for _ in 0..500 {
         let p = m.predict(&ai.mu());

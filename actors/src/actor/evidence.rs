@@ -19,6 +19,7 @@ use crate::channels::{ACTOR_STATUS, BELIEF, CONTINGENCY, MDN_MODEL, SELF_EVIDENC
 use crate::evidence::{
     EvidenceConfig, EvidenceError, Learning, Observation, Phase, Reason, Request, Sample, Verdict,
 };
+use crate::forward_model::Mdn;
 
 /// Frames held while the forward model trains (10 s at 30 Hz).
 pub const MAX_HELD_FRAMES: usize = 300;
@@ -39,6 +40,8 @@ pub struct EvidenceNode {
     contingencies: BTreeMap<i64, Contingency>,
     pending: Option<Pending>,
     held: VecDeque<(Belief, Contingency)>,
+    /// The newest forward model, for the mixture's density at mu.
+    model: Option<Mdn>,
     frames: u64,
 }
 
@@ -50,6 +53,7 @@ impl EvidenceNode {
             contingencies: BTreeMap::new(),
             pending: None,
             held: VecDeque::new(),
+            model: None,
             frames: 0,
         })
     }
@@ -114,8 +118,8 @@ impl EvidenceNode {
     /// are rejected (the state stays as it was), so downstream never waits for it.
     fn step(&mut self, b: Belief, c: Contingency, out: &mut Outbox) -> Result<(), NodeError> {
         self.frames += 1;
-        let ticked =
-            observation(&b, &c).and_then(|o| self.learning.tick(&o).map_err(NodeError::rejected));
+        let ticked = observation(&b, &c, self.model.as_ref())
+            .and_then(|o| self.learning.tick(&o).map_err(NodeError::rejected));
         match ticked {
             Ok(Some(Request::Train(samples))) => {
                 let request = training_set(&b, &samples);
@@ -151,7 +155,9 @@ impl EvidenceNode {
             return Ok(());
         }
         let p = self.pending.take().expect("pending");
-        let fit_error = if m.error.is_empty() && m.fit_error.is_finite() {
+        let model = Mdn::from_lcm(m).ok().filter(|_| m.error.is_empty());
+        let fit_error = if model.is_some() && m.fit_error.is_finite() {
+            self.model = model.map(|(mdn, _)| mdn);
             m.fit_error
         } else {
             tracing::warn!(frame = m.header.seq, error = %m.error, "the forward model failed to train");
@@ -200,15 +206,23 @@ impl EvidenceNode {
 }
 
 /// What the state machine sees of one frame.
-fn observation(b: &Belief, c: &Contingency) -> Result<Observation, NodeError> {
-    let s_p = <[f64; 7]>::try_from(b.s_p.as_slice())
-        .map_err(|_| NodeError::rejected(format!("BELIEF has {} joints in s_p", b.s_p.len())))?;
+fn observation(b: &Belief, c: &Contingency, model: Option<&Mdn>) -> Result<Observation, NodeError> {
+    let joints = |field: &str, v: &[f64]| {
+        <[f64; 7]>::try_from(v)
+            .map_err(|_| NodeError::rejected(format!("BELIEF has {} joints in {field}", v.len())))
+    };
+    let s_p = joints("s_p", &b.s_p)?;
+    let mixture = match model.filter(|_| b.model_version > 0) {
+        Some(mdn) => Some(mdn.mixture(&joints("mu", &b.mu)?)),
+        None => None,
+    };
     Ok(Observation {
         utime: b.header.utime,
         s_p,
         s_v: b.detected.then_some(b.s_v),
         e_v: b.has_visual.then_some(b.e_v),
         variance: b.has_visual.then_some(b.visual_variance),
+        mixture,
         p_cont: c.p_contingent,
     })
 }

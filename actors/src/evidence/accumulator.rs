@@ -27,7 +27,8 @@
 //! Then p_self ← p_self + K (p_norm − p_self) per visual sample (Alg. 1 line 29).
 
 use super::config::{EvidenceConfig, NormSpace};
-use super::likelihood::{ln_p_cont, robust_log_likelihood};
+use super::likelihood::{ln_p_cont, log_likelihood, mixture_log_likelihood, with_outliers};
+use crate::forward_model::Mixture;
 
 /// The numbers of one evidence update.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,7 +102,26 @@ impl Evidence {
     /// config), classifier output `p_cont`. The caller checks that inputs are finite.
     pub fn update(&mut self, t: f64, e_v: &[f64; 2], variance: f64, p_cont: f64) -> EvidenceSample {
         let var = variance.max(self.cfg.sigma_v_floor);
-        let l_i = robust_log_likelihood(e_v, var, self.cfg.outlier_probability);
+        self.accumulate(t, log_likelihood(e_v, var), p_cont)
+    }
+
+    /// One visual sample scored under the forward model's whole mixture at mu (each kernel's
+    /// variance floored by the config).
+    pub fn update_mixture(
+        &mut self,
+        t: f64,
+        s_v: &[f64; 2],
+        mixture: &Mixture,
+        p_cont: f64,
+    ) -> EvidenceSample {
+        let l = mixture_log_likelihood(s_v, mixture, self.cfg.sigma_v_floor);
+        self.accumulate(t, l, p_cont)
+    }
+
+    /// L_i from the inlier log-density `inlier` (with the outlier process), then L, p_norm
+    /// and p_self.
+    fn accumulate(&mut self, t: f64, inlier: f64, p_cont: f64) -> EvidenceSample {
+        let l_i = with_outliers(inlier, self.cfg.outlier_probability);
         let lnp = ln_p_cont(p_cont, self.cfg.p_cont_floor);
         let x = l_i + lnp;
         let l = match self.l {

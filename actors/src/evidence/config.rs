@@ -17,6 +17,16 @@ pub enum NormSpace {
     Linear,
 }
 
+/// What L_i scores s_v against (see [`super::likelihood`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Likelihood {
+    /// N(s_v; g(mu), Sigma_v): the most probable kernel only (the paper's L_i).
+    Kernel,
+    /// The MDN's whole mixture p(s_v | mu).
+    Mixture,
+}
+
 /// Every parameter of [`super::Evidence`] and [`super::Learning`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -27,6 +37,8 @@ pub struct EvidenceConfig {
     /// Floor on any Sigma_v used in L_i, so a collapsed MDN kernel cannot make L_i explode.
     /// Default 1e-4 (a standard deviation of 6 px).
     pub sigma_v_floor: f64,
+    /// What L_i scores s_v against. Default `mixture` (README, "Where we depart").
+    pub likelihood: Likelihood,
     /// epsilon: the probability that s_v is not the hand but anything in the image (the
     /// outlier process of [`super::likelihood::robust_log_likelihood`]); 0 is the paper's
     /// Gaussian. Default 0.05: L_i ≥ ln 0.05 ≈ −3.
@@ -105,6 +117,7 @@ impl Default for EvidenceConfig {
         Self {
             sigma_v: 0.0025,
             sigma_v_floor: 1e-4,
+            likelihood: Likelihood::Mixture,
             outlier_probability: 0.05,
             p_cont_floor: 1e-6,
             tau: 1.0,

@@ -28,9 +28,10 @@
 use serde::{Deserialize, Serialize};
 
 use super::accumulator::{Evidence, EvidenceSample};
-use super::config::EvidenceConfig;
+use super::config::{EvidenceConfig, Likelihood};
 use super::verdict::{Decider, Verdict};
 use super::EvidenceError;
+use crate::forward_model::Mixture;
 use crate::robust::median;
 
 /// One training sample: Qx (joints, Alg. 1 line 33: s_p) and Qy (s_v).
@@ -53,6 +54,9 @@ pub struct Observation {
     pub e_v: Option<[f64; 2]>,
     /// The forward model's variance at mu (otherwise the configured Sigma_v is used).
     pub variance: Option<f64>,
+    /// The forward model's whole mixture at mu, if there is a model (for
+    /// [`Likelihood::Mixture`]).
+    pub mixture: Option<Mixture>,
     /// p(cont) from the contingency classifier.
     pub p_cont: f64,
 }
@@ -239,6 +243,17 @@ impl Learning {
         if o.variance.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
             return bad("variance");
         }
+        if o.mixture.is_some_and(|m| {
+            let finite = m
+                .means
+                .iter()
+                .flatten()
+                .chain(&m.log_sigma)
+                .all(|v| v.is_finite());
+            !(finite && m.pi.iter().all(|p| (0.0..=1.0).contains(p)))
+        }) {
+            return bad("mixture");
+        }
         if !(o.p_cont.is_finite() && (0.0..=1.0).contains(&o.p_cont)) {
             return bad("p_cont");
         }
@@ -299,9 +314,18 @@ impl Learning {
                 Ok(None)
             }
             Phase::Accumulating => {
-                if let Some(e) = o.e_v {
-                    let var = o.variance.unwrap_or(self.cfg.sigma_v);
-                    let s = self.evidence.update(secs(o.utime), &e, var, o.p_cont);
+                let t = secs(o.utime);
+                let sample = match (self.cfg.likelihood, o.s_v, o.mixture, o.e_v) {
+                    (Likelihood::Mixture, Some(s_v), Some(m), _) => {
+                        Some(self.evidence.update_mixture(t, &s_v, &m, o.p_cont))
+                    }
+                    (_, _, _, Some(e)) => {
+                        let var = o.variance.unwrap_or(self.cfg.sigma_v);
+                        Some(self.evidence.update(t, &e, var, o.p_cont))
+                    }
+                    _ => None,
+                };
+                if let Some(s) = sample {
                     self.last = Some(s);
                     match self.decider.observe(secs(o.utime), s.p_self) {
                         Some(Verdict::SelfAgent) => {

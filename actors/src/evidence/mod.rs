@@ -17,7 +17,7 @@ pub mod likelihood;
 pub mod verdict;
 
 pub use accumulator::{Evidence, EvidenceSample};
-pub use config::{EvidenceConfig, NormSpace};
+pub use config::{EvidenceConfig, Likelihood, NormSpace};
 pub use learning::{Decision, Learning, Observation, Phase, Reason, Request, Sample, Status};
 pub use verdict::{Decider, Verdict};
 
