@@ -6,8 +6,8 @@ use actors::evidence::likelihood::{
     ln_p_cont, log_likelihood, mixture_log_likelihood, robust_log_likelihood,
 };
 use actors::evidence::{
-    Decider, Evidence, EvidenceConfig, EvidenceError, Learning, NormSpace, Observation, Phase,
-    Reason, Request, Verdict,
+    Decider, Evidence, EvidenceConfig, EvidenceError, Learning, Likelihood, NormSpace, Observation,
+    Phase, Reason, Request, Verdict,
 };
 use actors::forward_model::Mixture;
 
@@ -361,27 +361,19 @@ fn trained_machine() -> Learning {
 }
 
 #[test]
-fn outcome_2_model_that_cannot_fit_is_other() {
-    let mut m = trained_machine();
-    m.trained(7_000_000, 0.2).unwrap();
-    let d = m.decision().unwrap();
-    assert_eq!(
-        (d.verdict, d.reason),
-        (Verdict::Other, Reason::ModelErrorHigh)
-    );
-}
-
-#[test]
-fn outcome_2_fit_error_is_judged_against_the_spread_of_the_samples() {
-    // The waving hand spreads 0.07: a fit error of 0.02 leaves 28 % unexplained (> 22 %),
-    // though it is within the live error bound (0.05).
-    let mut m = trained_machine();
-    m.trained(7_000_000, 0.02).unwrap();
-    let d = m.decision().unwrap();
-    assert_eq!(
-        (d.verdict, d.reason),
-        (Verdict::Other, Reason::ModelErrorHigh)
-    );
+fn outcome_2_a_model_that_cannot_fit_is_other_judged_against_the_spread_of_the_samples() {
+    // The waving hand spreads 0.07: a fit error of 0.2 explains nothing, one of 0.02 leaves
+    // 28 % unexplained (> 22 %), though it is within the live error bound (0.05).
+    for fit in [0.2, 0.02] {
+        let mut m = trained_machine();
+        m.trained(7_000_000, fit).unwrap();
+        let d = m.decision().unwrap();
+        assert_eq!(
+            (d.verdict, d.reason),
+            (Verdict::Other, Reason::ModelErrorHigh),
+            "fit {fit}"
+        );
+    }
     let mut m = trained_machine();
     m.trained(7_000_000, 0.012).unwrap();
     assert_eq!(m.phase(), Phase::Evaluating);
@@ -419,6 +411,40 @@ fn evaluation_waits_until_the_hand_was_seen_and_ignores_a_few_outliers() {
         (HAND, Some(if bad { [0.2, 0.0] } else { [0.01, 0.0] }), 0.9)
     });
     assert_eq!(m.phase(), Phase::Accumulating, "{:?}", m.decision());
+}
+
+#[test]
+fn under_the_mixture_the_evaluation_judges_the_nearest_learnt_view() {
+    // The blob is the forearm, the model's second kernel, 0.14 from g (the hand's kernel).
+    let evaluate = |likelihood| {
+        let cfg = EvidenceConfig {
+            likelihood,
+            ..Default::default()
+        };
+        let mut m = Learning::new(cfg).unwrap();
+        assert_eq!(
+            drive(&mut m, 0.0, 10.0, |t| (waving(t), None, 0.95)).len(),
+            1
+        );
+        m.trained(7_000_000, 0.005).unwrap();
+        let forearm = [0.6, 0.4];
+        for i in 0..90 {
+            let t = 7.0 + f64::from(i) / 30.0;
+            m.tick(&Observation {
+                utime: (t * 1e6) as i64,
+                s_p: [0.0; 7],
+                s_v: Some(forearm),
+                e_v: Some([-0.1, -0.1]),
+                variance: None,
+                mixture: Some(hand_and_forearm()),
+                p_cont: 0.9,
+            })
+            .unwrap();
+        }
+        m.phase()
+    };
+    assert_eq!(evaluate(Likelihood::Mixture), Phase::Accumulating);
+    assert_eq!(evaluate(Likelihood::Kernel), Phase::Decided);
 }
 
 #[test]

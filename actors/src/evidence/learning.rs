@@ -16,7 +16,8 @@
 //!   samples' spread → **outcome 2**.
 //! - **Evaluating**: for `eval_time` s, and until `eval_min_samples` contingent frames
 //!   (p(cont) > delta, as the training samples) showed the hand (at most `eval_timeout` s), the
-//!   live |e_v| is watched; its median above `error_bound` (or no such frame at all) →
+//!   live visual error is watched (|e_v|, or under the mixture the distance to the nearest
+//!   learnt view); its median above `error_bound` (or no such frame at all) →
 //!   **outcome 2**: a model was learnt but does not predict what is seen.
 //! - **Accumulating**: the evidence (L, p_norm, p_self) accumulates from a fresh start; p_self
 //!   held above the self threshold → **outcome 3**: self; held below the other threshold →
@@ -140,6 +141,10 @@ pub struct Learning {
     last_utime: Option<i64>,
     decision: Option<Decision>,
 }
+
+/// A kernel with less weight than this is not a view the model learnt (for the evaluation's
+/// error under the mixture).
+pub const MIN_KERNEL_WEIGHT: f64 = 0.1;
 
 fn secs(us: i64) -> f64 {
     us as f64 * 1e-6
@@ -294,8 +299,8 @@ impl Learning {
             Phase::Evaluating => {
                 // Judged on contingent frames, as it was trained on them: a flicker seen while
                 // the arm is still says nothing of the model.
-                if let Some(e) = o.e_v.filter(|_| o.p_cont > self.cfg.delta) {
-                    self.eval_errors.push(norm(&e));
+                if let Some(e) = self.visual_error(o).filter(|_| o.p_cont > self.cfg.delta) {
+                    self.eval_errors.push(e);
                 }
                 let seen_enough = self.eval_errors.len() >= self.cfg.eval_min_samples;
                 if (elapsed >= self.cfg.eval_time && seen_enough)
@@ -339,6 +344,23 @@ impl Learning {
                 }
                 Ok(None)
             }
+        }
+    }
+
+    /// The visual error the evaluation judges: |s_v − g(mu)| against the most probable kernel
+    /// or, scoring under the whole mixture, the distance to the nearest kernel mean that has a
+    /// weight of at least [`MIN_KERNEL_WEIGHT`] (the nearest view of the arm the model learnt).
+    fn visual_error(&self, o: &Observation) -> Option<f64> {
+        match (self.cfg.likelihood, o.s_v, o.mixture) {
+            (Likelihood::Mixture, Some(s_v), Some(m)) => {
+                m.pi.iter()
+                    .zip(&m.means)
+                    .filter(|(pi, _)| **pi >= MIN_KERNEL_WEIGHT)
+                    .map(|(_, mean)| norm(&[s_v[0] - mean[0], s_v[1] - mean[1]]))
+                    .min_by(f64::total_cmp)
+                    .or_else(|| o.e_v.map(|e| norm(&e)))
+            }
+            _ => o.e_v.map(|e| norm(&e)),
         }
     }
 
