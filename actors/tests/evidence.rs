@@ -3,7 +3,7 @@
 //! paper's three outcomes driven end to end.
 
 use actors::evidence::likelihood::{
-    ln_p_cont, log_likelihood, mixture_log_likelihood, robust_log_likelihood,
+    ln_p_cont, log_likelihood, mixture_log_likelihood, with_outliers,
 };
 use actors::evidence::{
     Decider, Evidence, EvidenceConfig, EvidenceError, Learning, Likelihood, NormSpace, Observation,
@@ -65,21 +65,21 @@ fn the_outlier_process_bounds_a_surprise() {
     // epsilon = 0 is the paper's Gaussian.
     for e in [0.0, 0.01, 0.3] {
         assert_eq!(
-            robust_log_likelihood(&[e, 0.0], var, 0.0),
+            with_outliers(log_likelihood(&[e, 0.0], var), 0.0),
             log_likelihood(&[e, 0.0], var)
         );
     }
     // Known answer at a perfect prediction: ln(0.95 / (2 pi var) + 0.05).
     let want = (0.95 / (std::f64::consts::TAU * var) + 0.05f64).ln();
-    assert!((robust_log_likelihood(&[0.0, 0.0], var, 0.05) - want).abs() < 1e-12);
+    assert!((with_outliers(log_likelihood(&[0.0, 0.0], var), 0.05) - want).abs() < 1e-12);
     // A 100 px miss costs about ln 0.05, not -½ |e|²/var (-200 here).
-    let far = robust_log_likelihood(&[0.2, 0.0], var, 0.05);
+    let far = with_outliers(log_likelihood(&[0.2, 0.0], var), 0.05);
     assert!((far - 0.05f64.ln()).abs() < 1e-9, "{far}");
     assert!(log_likelihood(&[0.2, 0.0], var) < -190.0);
     // Still monotone in the error.
     let mut last = f64::INFINITY;
     for i in 0..50 {
-        let l = robust_log_likelihood(&[f64::from(i) * 0.002, 0.0], var, 0.05);
+        let l = with_outliers(log_likelihood(&[f64::from(i) * 0.002, 0.0], var), 0.05);
         assert!(l <= last && l.is_finite());
         last = l;
     }

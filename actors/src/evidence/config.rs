@@ -40,7 +40,7 @@ pub struct EvidenceConfig {
     /// What L_i scores s_v against. Default `mixture` (README, "Where we depart").
     pub likelihood: Likelihood,
     /// epsilon: the probability that s_v is not the hand but anything in the image (the
-    /// outlier process of [`super::likelihood::robust_log_likelihood`]); 0 is the paper's
+    /// outlier process of [`super::likelihood::with_outliers`]); 0 is the paper's
     /// Gaussian. Default 0.05: L_i ≥ ln 0.05 ≈ −3.
     pub outlier_probability: f64,
     /// p(cont) is clamped to at least this before ln p(cont) (ln 0 = −∞). Default 1e-6: a

@@ -3,7 +3,7 @@
 //! (the MDN's kernels are, Sec. 3), so e_vᵀ Sigma_v⁻¹ e_v = |e_v|²/sigma² and
 //! ln det Sigma_v = n ln sigma².
 //!
-//! **With an outlier process** ([`robust_log_likelihood`]): perception reports the largest
+//! **With an outlier process** ([`with_outliers`]): perception reports the largest
 //! moving blob, and now and then that is the forearm, a reflection or a shadow rather than the
 //! hand. The Gaussian alone scores such a frame −½|e_v|²/sigma² — −160 for a 100 px miss at
 //! sigma = 6 px — and one of them outweighs seconds of good predictions. So the observation
@@ -49,11 +49,6 @@ pub fn with_outliers(l: f64, epsilon: f64) -> f64 {
         return inlier;
     }
     log_add_exp(inlier, epsilon.ln())
-}
-
-/// L_i under the outlier mixture: ln((1 − epsilon) exp(L_gauss) + epsilon).
-pub fn robust_log_likelihood(e_v: &[f64], variance: f64, epsilon: f64) -> f64 {
-    with_outliers(log_likelihood(e_v, variance), epsilon)
 }
 
 /// ln p(s_v | mu) = ln Σ_i Π_i N(s_v; s̄_i, max(σ_i², floor) I) for the mixture the MDN gives
