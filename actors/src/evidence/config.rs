@@ -105,7 +105,7 @@ pub struct EvidenceConfig {
     /// the hand's size in the image. Default 0.22: measured on the simulator (seeds 1–9), the
     /// own hand (mirror at 6 placements, sync) gave 0.07–0.18 and another agent's (robot,
     /// human) 0.22–0.45: an asynchronous hand can be fitted only on average. The margin is
-    /// narrow: 2 of 100 robot trials pass it (README, Experiments).
+    /// narrow: 3 of 100 robot trials of the paper suite pass it, one at 0.19 (README, Status).
     pub fit_ratio_bound: f64,
     /// Outcome 2 when the median live |e_v| while evaluating exceeds this. Default 0.05 (32 px
     /// across): the live error includes the belief's lag and perception's wrong blobs.
