@@ -203,22 +203,13 @@ fn mirror_is_self_robot_is_other_and_the_replay_matches_bit_for_bit() {
     let mirror_log = d.join("mirror.lcm");
     live_trial("mirror", 7681, &mirror_log);
     let live = logged(&mirror_log, "SELF_EVIDENCE");
-    assert_eq!(
-        verdict(&live).0,
-        SelfEvidence::VERDICT_SELF,
-        "{:?}",
-        verdict(&live)
-    );
+    let (v, reason) = verdict(&live);
+    assert_eq!(v, SelfEvidence::VERDICT_SELF, "{reason}");
 
     let robot_log = d.join("robot.lcm");
     live_trial("robot", 7682, &robot_log);
-    let robot = logged(&robot_log, "SELF_EVIDENCE");
-    assert_eq!(
-        verdict(&robot).0,
-        SelfEvidence::VERDICT_OTHER,
-        "{:?}",
-        verdict(&robot)
-    );
+    let (v, reason) = verdict(&logged(&robot_log, "SELF_EVIDENCE"));
+    assert_eq!(v, SelfEvidence::VERDICT_OTHER, "{reason}");
 
     // Replay the mirror's sensors only, through fresh actors on another group.
     let bus = url(7683);

@@ -8,6 +8,15 @@ const H: usize = 480;
 
 /// A smooth, band-limited texture (wavelengths 18–140 px in several directions), 0..255:
 /// the fast presets search at a quarter of the resolution, where shorter waves alias.
+/// The global translations (px) the known-flow tests shift a texture by: subpixel to large.
+const TRANSLATIONS: [(f64, f64); 5] = [
+    (0.5, 0.0),
+    (1.3, -0.6),
+    (-2.7, 1.9),
+    (6.2, 3.1),
+    (14.0, -8.5),
+];
+
 fn texture(x: f64, y: f64, seed: u32) -> f64 {
     const WAVES: [(f64, f64, f64); 8] = [
         (9.0, 0.3, 0.0),
@@ -90,13 +99,7 @@ fn subpixel_translations() {
         ("medium", DisParams::medium()),
     ];
     let mut failures = Vec::new();
-    for (tx, ty) in [
-        (0.5, 0.0),
-        (1.3, -0.6),
-        (-2.7, 1.9),
-        (6.2, 3.1),
-        (14.0, -8.5),
-    ] {
+    for (tx, ty) in TRANSLATIONS {
         let prev = frame(|x, y| texture(x, y, 0));
         // The content moved by (tx, ty): the current frame at p shows what was at p − t.
         let cur = frame(|x, y| texture(x - tx, y - ty, 0));
@@ -262,13 +265,7 @@ fn refinement_on_known_flows() {
     };
     let all = |_: usize, _: usize| true;
     let mut failures = Vec::new();
-    for (tx, ty) in [
-        (0.5, 0.0),
-        (1.3, -0.6),
-        (-2.7, 1.9),
-        (6.2, 3.1),
-        (14.0, -8.5),
-    ] {
+    for (tx, ty) in TRANSLATIONS {
         let (prev, cur) = smooth_pair(tx, ty, 0.0);
         let (a, b) = both(&prev, &cur, &|_, _| [tx, ty], &all);
         println!(

@@ -44,7 +44,7 @@ pub fn progress_text(p: &Progress) -> String {
         "t {:5.1} s  frame {:5}  {:<12}  samples {:3}  p_self {:.3}",
         p.t,
         p.frame,
-        format!("{:?}", p.phase).to_lowercase(),
+        p.phase.name(),
         p.samples,
         p.p_self
     )

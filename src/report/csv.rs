@@ -23,7 +23,7 @@ pub fn frames_csv(rows: &[FrameRow]) -> String {
     out.push_str(HEADER);
     out.push('\n');
     for r in rows {
-        let _ = write!(out, "{},{}", r.t, format!("{:?}", r.phase).to_lowercase());
+        let _ = write!(out, "{},{}", r.t, r.phase.name());
         for v in [
             Some(r.e_p),
             r.e_v,

@@ -346,17 +346,6 @@ fn verdict_colour(verdict: &str) -> RGBColor {
     }
 }
 
-fn phase_name(p: TracePhase) -> &'static str {
-    match p {
-        TracePhase::Observing => "observing",
-        TracePhase::Collecting => "collecting",
-        TracePhase::Training => "training",
-        TracePhase::Evaluating => "evaluating",
-        TracePhase::Accumulating => "accumulating",
-        TracePhase::Decided => "decided",
-    }
-}
-
 /// At most `max` characters, with an ellipsis when cut.
 fn clip(s: &str, max: usize) -> String {
     if s.chars().count() <= max {
@@ -995,7 +984,7 @@ fn frames_figure(root: &Area<'_>, trace: &TrialTrace, _th: &Thresholds) -> Resul
         let (col, row) = ((slot % SHEET_COLUMNS) as u32, (slot / SHEET_COLUMNS) as u32);
         let cx = (SHEET_GAP + col * (CELL.0 + SHEET_GAP)) as i32;
         let cy = (SHEET_TITLE + row * (SHEET_CAPTION + CELL.1 + SHEET_GAP)) as i32;
-        let phase = nearest_phase(&trace.frames, s.t).map_or("", phase_name);
+        let phase = nearest_phase(&trace.frames, s.t).map_or("", TracePhase::name);
         let mut caption = format!("t = {:.2} s  {phase}", s.t);
         if let (Some(v), Some(g)) = (s.s_v, s.g) {
             let e = ((g[0] - v[0]) * IMAGE_W).hypot((g[1] - v[1]) * IMAGE_H);

@@ -74,6 +74,18 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// The phase's name in lower case ("collecting", …), as reports print it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Observing => "observing",
+            Phase::Collecting => "collecting",
+            Phase::Training => "training",
+            Phase::Evaluating => "evaluating",
+            Phase::Accumulating => "accumulating",
+            Phase::Decided => "decided",
+        }
+    }
+
     /// Learning (collecting samples, training): what the paper's Fig. 6 shades.
     pub fn is_learning(self) -> bool {
         matches!(self, Phase::Collecting | Phase::Training)

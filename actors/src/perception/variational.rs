@@ -904,6 +904,29 @@ mod tests {
     }
 
     /// The same discretisation in the natural layout, pixel by pixel, red then black.
+    /// Calls `f(j, s)` for each 4-neighbour j of pixel i = (x, y) in a w x h image, with the
+    /// smoothness weight s of the edge between them (`sx`: to the right, `sy`: below).
+    fn neighbours(
+        i: usize,
+        (x, y): (usize, usize),
+        (w, h): (usize, usize),
+        (sx, sy): (&[f32], &[f32]),
+        mut f: impl FnMut(usize, f32),
+    ) {
+        if x > 0 {
+            f(i - 1, sx[i - 1]);
+        }
+        if x + 1 < w {
+            f(i + 1, sx[i]);
+        }
+        if y > 0 {
+            f(i - w, sy[i - w]);
+        }
+        if y + 1 < h {
+            f(i + w, sy[i]);
+        }
+    }
+
     fn reference(p: &VariationalParams, i0: &Plane, i1: &Plane, u: &mut Plane, v: &mut Plane) {
         let (w, h) = (i0.width, i0.height);
         let (mut s0, mut s1, mut tmp) = (i0.clone(), i1.clone(), Vec::new());
@@ -975,24 +998,12 @@ mod tests {
                         -wi * nx * nz - wg * (xx * xz + yx * yz),
                         -wi * ny * nz - wg * (xy * xz + yy * yz),
                     ];
-                    let mut edge = |j: usize, s: f32| {
+                    neighbours(i, (x, y), (w, h), (&sx, &sy), |j, s| {
                         e[0] += s;
                         e[2] += s;
                         e[3] += s * (w0[j] - w0[i]);
                         e[4] += s * (v0[j] - v0[i]);
-                    };
-                    if x > 0 {
-                        edge(i - 1, sx[i - 1]);
-                    }
-                    if x + 1 < w {
-                        edge(i + 1, sx[i]);
-                    }
-                    if y > 0 {
-                        edge(i - w, sy[i - w]);
-                    }
-                    if y + 1 < h {
-                        edge(i + w, sy[i]);
-                    }
+                    });
                     a[i] = e;
                 }
             }
@@ -1005,22 +1016,10 @@ mod tests {
                             }
                             let i = y * w + x;
                             let (mut su, mut sv) = (0.0, 0.0);
-                            let mut nb = |j: usize, s: f32| {
+                            neighbours(i, (x, y), (w, h), (&sx, &sy), |j, s| {
                                 su += s * du[j];
                                 sv += s * dv[j];
-                            };
-                            if x > 0 {
-                                nb(i - 1, sx[i - 1]);
-                            }
-                            if x + 1 < w {
-                                nb(i + 1, sx[i]);
-                            }
-                            if y > 0 {
-                                nb(i - w, sy[i - w]);
-                            }
-                            if y + 1 < h {
-                                nb(i + w, sy[i]);
-                            }
+                            });
                             let e = a[i];
                             du[i] += p.omega * ((su + e[3] - e[1] * dv[i]) / e[0] - du[i]);
                             dv[i] += p.omega * ((sv + e[4] - e[1] * du[i]) / e[2] - dv[i]);
