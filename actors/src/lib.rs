@@ -1,13 +1,16 @@
 //! selfother's actors: each decodes its inputs, calls pure library code, encodes its outputs.
 //!
-//! So far: [`sim`], the simulated TIAGo on a bus — a clock source that publishes
-//! `JOINT_STATE`, `CAMERA_RGB` and `SIM_TRUTH` and obeys `ARM_VELOCITY_CMD`, in real time,
-//! scaled time or lock-step.
+//! - the algorithms, pure: [`perception`], [`contingency`], [`forward_model`], [`inference`],
+//!   [`evidence`] (with [`nn`], [`robust`], [`config`]);
+//! - [`actor`]: each algorithm as an actor on a bus; [`pipeline`]: them all, and one trial;
+//! - [`edge`]: the clock sources at the graph's edge that feed the actors and obey their
+//!   commands — the simulated TIAGo and the ROS 1 bridge to a real one.
 
 pub mod actor;
 pub mod channels;
 pub mod config;
 pub mod contingency;
+pub mod edge;
 pub mod evidence;
 pub mod forward_model;
 pub mod inference;
@@ -15,4 +18,3 @@ pub mod nn;
 pub mod perception;
 pub mod pipeline;
 pub mod robust;
-pub mod sim;

@@ -25,7 +25,7 @@ use crate::actor::{spawn, Node};
 use crate::channels::SELF_EVIDENCE;
 use crate::config::Config;
 use crate::contingency::ContingencyModel;
-use crate::sim::{Barrier, ClockMode, SimNodeConfig, SimNodeError, SimNodeReport};
+use crate::edge::sim::{Barrier, ClockMode, SimNodeConfig, SimNodeError, SimNodeReport};
 
 /// The actors that run the algorithms (the simulator and the recorder are their own loops).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -296,7 +296,7 @@ pub fn run_trial(
     let tap = tap.map(|t| bus.subscribe_bytes(".*", t)).transpose()?;
 
     let started = Instant::now();
-    let sim = crate::sim::run(
+    let sim = crate::edge::sim::run(
         &*bus,
         SimNodeConfig {
             duration_s: Some(spec.max_duration_s),

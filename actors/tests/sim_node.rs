@@ -7,8 +7,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use actors::channels::{ARM_VELOCITY_CMD, CAMERA_RGB, JOINT_STATE, SIM_TRUTH};
-use actors::sim::command::arm_command;
-use actors::sim::{run, ClockMode, SimNodeConfig, SimNodeReport};
+use actors::edge::command::arm_command;
+use actors::edge::sim::{run, ClockMode, SimNodeConfig, SimNodeReport};
 use bus::conformance::collect;
 use bus::{BusExt, ChannelStats, InprocBus, Subscription};
 use lcmtypes::selfother::{Header, Image, JointState, SimTruth};

@@ -175,11 +175,7 @@ impl Default for RobotConfig {
 }
 
 /// PAL's play_motion `wave` keypoints (TIAGO.md): start, then the right and left ends.
-pub const WAVE_START: [f64; 7] = [0.09, -0.680, -3.109, 2.088, -1.120, -0.031, -2.0];
-/// The stroke end with the hand furthest to the robot's right (−y).
-pub const WAVE_RIGHT: [f64; 7] = [0.09, -0.735, -2.940, 1.834, -1.120, -0.031, -2.0];
-/// The stroke end with the hand furthest to the robot's left (+y).
-pub const WAVE_LEFT: [f64; 7] = [0.09, -0.723, -2.939, 2.18, -1.120, -0.031, -2.04];
+pub use tiago::wave::{LEFT as WAVE_LEFT, RIGHT as WAVE_RIGHT, START as WAVE_START};
 
 /// The built-in waving motion (used when no bus commands the arm).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

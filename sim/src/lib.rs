@@ -23,7 +23,6 @@ pub mod camera;
 pub mod config;
 pub mod flow;
 pub mod image;
-pub mod kinematics;
 pub mod material;
 pub mod mirror;
 pub mod model;
@@ -38,4 +37,6 @@ pub mod truth;
 pub mod world;
 
 pub use config::{SceneConfig, SceneKind};
+/// TIAGo's URDF chains live with the other TIAGo facts, in the `tiago` crate.
+pub use tiago::kinematics;
 pub use world::Sim;

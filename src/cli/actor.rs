@@ -6,7 +6,7 @@ use std::time::Duration;
 use actors::pipeline::{start, ActorKind, Settings};
 use anyhow::Context;
 
-use actors::sim::{Barrier, ClockMode, SimNodeConfig};
+use actors::edge::sim::{Barrier, ClockMode, SimNodeConfig};
 
 use super::record::DEFAULT_BUS;
 use super::sim::SceneArgs;
@@ -162,7 +162,7 @@ fn run_sim(a: SimArgs) -> anyhow::Result<()> {
         a.bus,
         config.clock
     );
-    let report = actors::sim::run(&*bus, config, &stop)?;
+    let report = actors::edge::sim::run(&*bus, config, &stop)?;
     eprintln!("sim: {report}");
     Ok(())
 }

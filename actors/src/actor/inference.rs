@@ -26,13 +26,13 @@ use super::node::{header, Node, NodeError, Outbox};
 use crate::channels::{
     ARM_VELOCITY_CMD, BELIEF, JOINT_STATE, MDN_MODEL, SELF_EVIDENCE, TRAINING_SET, VISUAL_FEATURES,
 };
+use crate::edge::command::arm_command;
 use crate::forward_model::Mdn;
 use crate::inference::{
     ActiveInference, Goal, GoalConfig, GoalSchedule, InferenceConfig, InferenceError, Sensation,
     Side,
 };
-use crate::sim::command::arm_command;
-use ::sim::config::{WAVE_LEFT, WAVE_RIGHT};
+use tiago::wave::{LEFT as WAVE_LEFT, RIGHT as WAVE_RIGHT};
 
 /// Frames held while waiting for the evidence actor (3 s at 30 Hz).
 pub const MAX_HELD_FRAMES: usize = 90;

@@ -4,7 +4,7 @@
 use std::collections::VecDeque;
 
 use lcmtypes::selfother::JointState;
-use sim::kinematics::ARM;
+use tiago::ARM;
 
 use super::NodeError;
 

@@ -20,7 +20,6 @@
 //! time is counted and the run goes on.
 
 pub mod clock;
-pub mod command;
 
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
@@ -28,13 +27,17 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use bus::{Bus, BusError, BusExt, ChannelStats};
-use lcmtypes::selfother::{ActorStatus, ChannelCounters, Header, JointVelocityCmd, SelfEvidence};
+use lcmtypes::selfother::{ActorStatus, Header, JointVelocityCmd, SelfEvidence};
 use lcmtypes::{peek_fingerprint, peek_header, type_by_fingerprint};
 use sim::robot::CommandOutcome;
 use sim::scene::SceneError;
 use sim::{SceneConfig, Sim};
 
 pub use clock::{ClockMode, Pacer};
+
+use super::command::{self, ArmLimits};
+use super::deadman::Deadman;
+use super::status::{actor_status, EdgeReport};
 
 use crate::channels::{
     ACTOR_STATUS, ARM_VELOCITY_CMD, CAMERA_RGB, JOINT_STATE, SELF_EVIDENCE, SIM_TRUTH,
@@ -144,6 +147,8 @@ struct Node<'a> {
     stats: Arc<ChannelStats>,
     report: SimNodeReport,
     control_tick: i64,
+    /// Holds the arm when scaled-clock commands stop (lock-step waits for each instead).
+    deadman: Deadman,
     started: Instant,
 }
 
@@ -154,6 +159,7 @@ pub fn run(
     stop: &AtomicBool,
 ) -> Result<SimNodeReport, SimNodeError> {
     let sim = Sim::new(config.scene.clone())?;
+    let node_deadman_s = config.scene.robot.command_timeout;
     let stats = ChannelStats::new();
     let (tx, commands) = mpsc::channel();
     let _sub =
@@ -204,6 +210,7 @@ pub fn run(
         stats,
         report: SimNodeReport::default(),
         control_tick: -1,
+        deadman: Deadman::new((node_deadman_s * 1e6) as i64),
         started: Instant::now(),
     };
     node.run(stop)?;
@@ -359,6 +366,9 @@ impl Node<'_> {
                 while let Ok(cmd) = self.commands.try_recv() {
                     self.apply(&cmd);
                 }
+                if self.deadman.expired(self.sim.utime()) {
+                    self.sim.command(&[0.0; 7]);
+                }
             }
             ClockMode::LockStep { timeout } if just_published => self.await_command(timeout),
             ClockMode::LockStep { .. } => {}
@@ -392,16 +402,17 @@ impl Node<'_> {
     }
 
     fn apply(&mut self, cmd: &JointVelocityCmd) {
-        let outcome = command::arm_velocities(cmd)
-            .map(|v| self.sim.command(&v))
-            .map_err(|e| e.to_string());
-        match outcome {
-            Ok(CommandOutcome::Applied { clamped }) => {
+        let checked = match command::check(cmd, &ArmLimits::urdf()) {
+            Ok(c) => c,
+            Err(why) => return self.reject(&why.to_string()),
+        };
+        match self.sim.command(&checked.velocity) {
+            CommandOutcome::Applied { clamped } => {
                 self.report.commands_applied += 1;
-                self.report.values_clamped += clamped as u64;
+                self.report.values_clamped += (checked.clamped + clamped) as u64;
+                self.deadman.commanded(self.sim.utime());
             }
-            Ok(CommandOutcome::Rejected(why)) => self.reject(&format!("{why:?}")),
-            Err(why) => self.reject(&why),
+            CommandOutcome::Rejected(why) => self.reject(&format!("{why:?}")),
         }
     }
 
@@ -416,50 +427,30 @@ impl Node<'_> {
     }
 
     fn publish_status(&mut self) -> Result<(), BusError> {
-        let channels: Vec<ChannelCounters> = self
-            .stats
-            .snapshot()
-            .into_iter()
-            .map(|(channel, c)| ChannelCounters {
-                channel,
-                received: c.received as i64,
-                published: c.published as i64,
-                decode_errors: c.decode_errors as i64,
-                dropped: 0,
-            })
-            .collect();
-        let sum = |f: fn(&ChannelCounters) -> i64| channels.iter().map(f).sum::<i64>();
         let r = &self.report;
-        let degraded = r.commands_missing + r.commands_rejected > 0 || sum(|c| c.decode_errors) > 0;
-        let status = ActorStatus {
-            header: self.header(self.sim.tick() as i64),
-            actor: "sim".into(),
-            host: String::new(),
-            pid: std::process::id() as i32,
-            state: if degraded {
-                ActorStatus::STATE_DEGRADED
-            } else {
-                ActorStatus::STATE_RUNNING
+        let status = actor_status(
+            &self.stats,
+            EdgeReport {
+                actor: "sim",
+                header: self.header(self.sim.tick() as i64),
+                degraded: r.commands_missing + r.commands_rejected > 0,
+                last_input_utime: self.sim.utime(),
+                dropped: &[(ARM_VELOCITY_CMD, r.commands_rejected + r.commands_stale)],
+                detail: format!(
+                    "scene {} seed {}; commands applied {} missing {} stale {} rejected {}; \
+                     dead-man stops {}; {:.1} s of sim time in {:.1} s",
+                    self.sim.config().scene.name(),
+                    self.sim.config().seed,
+                    r.commands_applied,
+                    r.commands_missing,
+                    r.commands_stale,
+                    r.commands_rejected,
+                    self.deadman.fired(),
+                    self.sim.time(),
+                    self.started.elapsed().as_secs_f64(),
+                ),
             },
-            last_input_utime: self.sim.utime(),
-            messages_in: sum(|c| c.received),
-            messages_out: sum(|c| c.published),
-            decode_errors: sum(|c| c.decode_errors),
-            num_channels: channels.len() as i32,
-            channels,
-            detail: format!(
-                "scene {} seed {}; commands applied {} missing {} stale {} rejected {}; \
-                 {:.1} s of sim time in {:.1} s",
-                self.sim.config().scene.name(),
-                self.sim.config().seed,
-                r.commands_applied,
-                r.commands_missing,
-                r.commands_stale,
-                r.commands_rejected,
-                self.sim.time(),
-                self.started.elapsed().as_secs_f64(),
-            ),
-        };
+        );
         self.bus.publish_msg(ACTOR_STATUS, &status)?;
         self.stats.published(ACTOR_STATUS);
         Ok(())

@@ -5,6 +5,9 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+/// TIAGo's `safety_controller` soft limits sit this far inside the URDF position limits, rad.
+pub const SOFT_LIMIT_MARGIN: f64 = 0.07;
+
 /// How a joint moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointKind {
@@ -182,6 +185,14 @@ impl Joint {
     /// `q` clamped to the position limits (fixed joints: 0).
     pub fn clamp(&self, q: f64) -> f64 {
         q.clamp(self.lower, self.upper)
+    }
+
+    /// The `safety_controller`'s soft limits: [`SOFT_LIMIT_MARGIN`] inside the URDF's.
+    pub fn soft_limits(&self) -> (f64, f64) {
+        (
+            self.lower + SOFT_LIMIT_MARGIN,
+            self.upper - SOFT_LIMIT_MARGIN,
+        )
     }
 }
 

@@ -1,0 +1,17 @@
+//! The graph's edges: the clock sources that publish what a TIAGo senses (`JOINT_STATE`,
+//! `CAMERA_RGB`) and obey what the actors command (`ARM_VELOCITY_CMD`). A launch file picks
+//! one; the actors cannot tell them apart.
+//!
+//! - [`sim`]: the simulated TIAGo on a bus (real time, scaled time or lock-step);
+//! - `ros1` (cargo feature `ros1`): the bridge to a real TIAGo over ROS 1, and the simulator
+//!   speaking ROS as a fake TIAGo.
+//!
+//! What both share lives here, written once: [`command`] turns an `ARM_VELOCITY_CMD` into the
+//! arm's seven velocities and checks it (joint names, NaN, age, velocity caps, soft position
+//! limits); [`deadman`] stops the arm when valid commands stop; [`status`] is the edge's
+//! `ACTOR_STATUS`.
+
+pub mod command;
+pub mod deadman;
+pub mod sim;
+pub mod status;
