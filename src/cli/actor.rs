@@ -15,6 +15,12 @@ use super::sim::SceneArgs;
 pub enum Actor {
     /// The simulated TIAGo: publishes JOINT_STATE, CAMERA_RGB, SIM_TRUTH; obeys ARM_VELOCITY_CMD.
     Sim(SimArgs),
+    /// A TIAGo over ROS 1: /joint_states, the camera -> JOINT_STATE, CAMERA_RGB;
+    /// ARM_VELOCITY_CMD -> /arm_controller/command, within the safety limits (feature `ros1`).
+    Ros1Bridge(super::ros1::BridgeArgs),
+    /// The simulator as a fake TIAGo on ROS 1: TIAGo's topics, rates and trajectory
+    /// controller, in real time (feature `ros1`).
+    FakeTiago(super::ros1::FakeTiagoArgs),
     /// CAMERA_RGB -> VISUAL_FEATURES (optical flow, the moving blob s_v, the flow histogram).
     Perception(NodeArgs),
     /// VISUAL_FEATURES + JOINT_STATE -> CONTINGENCY (p that the motion is my own).
@@ -91,6 +97,8 @@ pub struct SimArgs {
 pub fn run(actor: Actor) -> anyhow::Result<()> {
     match actor {
         Actor::Sim(a) => run_sim(a),
+        Actor::Ros1Bridge(a) => super::ros1::run_bridge(a),
+        Actor::FakeTiago(a) => super::ros1::run_fake_tiago(a),
         Actor::Perception(a) => run_nodes(&[ActorKind::Perception], a),
         Actor::Contingency(a) => run_nodes(&[ActorKind::Contingency], a),
         Actor::ForwardModel(a) => run_nodes(&[ActorKind::ForwardModel], a),

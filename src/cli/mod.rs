@@ -9,6 +9,7 @@ pub mod launch;
 pub mod log_info;
 pub mod record;
 pub mod replay;
+pub mod ros1;
 pub mod sim;
 pub mod train_contingency;
 

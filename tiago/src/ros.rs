@@ -1,16 +1,18 @@
 //! TIAGo's ROS 1 interface (TIAGO.md): the topics a bridge or a fake TIAGo speaks, their
-//! rates, the camera, and every joint name `/joint_states` carries.
+//! rates, the camera, and every joint name `/joint_states` carries. Topic names are relative,
+//! as in PAL's nodes: they resolve in the node's namespace (`/` unless `ROS_NAMESPACE` or
+//! `__ns:=` say otherwise), so `joint_states` is `/joint_states` on a stock TIAGo.
 
 /// `sensor_msgs/JointState`, every joint of the robot.
-pub const JOINT_STATES: &str = "/joint_states";
+pub const JOINT_STATES: &str = "joint_states";
 /// `sensor_msgs/Image` from the head's Xtion.
-pub const CAMERA_IMAGE: &str = "/xtion/rgb/image_raw";
+pub const CAMERA_IMAGE: &str = "xtion/rgb/image_raw";
 /// `sensor_msgs/CompressedImage` (JPEG), image_transport's `compressed` republisher.
-pub const CAMERA_COMPRESSED: &str = "/xtion/rgb/image_raw/compressed";
+pub const CAMERA_COMPRESSED: &str = "xtion/rgb/image_raw/compressed";
 /// `trajectory_msgs/JointTrajectory` to the arm's position trajectory controller.
-pub const ARM_COMMAND: &str = "/arm_controller/command";
+pub const ARM_COMMAND: &str = "arm_controller/command";
 /// PAL's self-collision filter in front of [`ARM_COMMAND`] (real robots only).
-pub const ARM_SAFE_COMMAND: &str = "/arm_controller/safe_command";
+pub const ARM_SAFE_COMMAND: &str = "arm_controller/safe_command";
 
 /// `joint_state_controller`'s `publish_rate`, Hz.
 pub const JOINT_STATES_HZ: f64 = 50.0;

@@ -9,9 +9,13 @@
 //! What both share lives here, written once: [`command`] turns an `ARM_VELOCITY_CMD` into the
 //! arm's seven velocities and checks it (joint names, NaN, age, velocity caps, soft position
 //! limits); [`deadman`] stops the arm when valid commands stop; [`status`] is the edge's
-//! `ACTOR_STATUS`.
+//! `ACTOR_STATUS`; [`trajectory`] is what TIAGo's position trajectory controller does with the
+//! bridge's commands (the fake TIAGo runs it).
 
 pub mod command;
 pub mod deadman;
+#[cfg(feature = "ros1")]
+pub mod ros1;
 pub mod sim;
 pub mod status;
+pub mod trajectory;
