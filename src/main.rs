@@ -36,6 +36,8 @@ enum Command {
     Config(cli::config::Args),
     /// Start a launch file's nodes as supervised processes.
     Launch(cli::launch::Args),
+    /// The actors and the channels between them (text or Graphviz); checks every input has a writer.
+    Graph(cli::graph::Args),
     /// Run one actor as this process, on a bus.
     #[command(subcommand)]
     Actor(cli::actor::Actor),
@@ -59,6 +61,7 @@ fn main() -> std::process::ExitCode {
         Command::Config(a) => cli::config::run(a),
         Command::TrainContingency(a) => cli::train_contingency::run(a),
         Command::Launch(a) => cli::launch::run(a),
+        Command::Graph(a) => cli::graph::run(a),
         Command::Actor(a) => cli::actor::run(a),
         Command::Bench(b) => cli::bench::run(b),
         Command::Sim(a) => cli::sim::run(a),

@@ -10,6 +10,7 @@ pub mod config;
 pub mod contingency;
 pub mod evidence;
 pub mod forward_model;
+pub mod graph;
 pub mod inference;
 pub mod nn;
 pub mod perception;

@@ -1,7 +1,8 @@
 //! The actors together in one process (`actors::pipeline`): garbage on any input is counted
 //! and changes nothing; the same seed gives the same messages; the mirror ends "self", the
-//! other robot and the static room "other".
+//! other robot and the static room "other"; every actor publishes what `actors::graph` says.
 
+use std::collections::BTreeSet;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -9,8 +10,8 @@ use actors::channels::*;
 use actors::contingency::ContingencyModel;
 use actors::pipeline::{run_trial, start, ActorKind, Settings, TrialSpec};
 use bus::{Bus, InprocBus};
-use lcmtypes::selfother::{ActorStatus, SelfEvidence};
-use lcmtypes::Message;
+use lcmtypes::selfother::{ActorStatus, Header, SelfEvidence};
+use lcmtypes::{Message, Reader};
 use sim::{SceneConfig, SceneKind};
 
 fn spec(scene: SceneKind, seed: u64) -> TrialSpec {
@@ -21,31 +22,46 @@ fn spec(scene: SceneKind, seed: u64) -> TrialSpec {
     )
 }
 
-/// Every payload on `channel` during a trial, in order.
-fn trial_messages(spec: &TrialSpec, channel: &'static str) -> (Vec<Vec<u8>>, String) {
-    let seen = Arc::new(Mutex::new(Vec::new()));
+/// What a trial published.
+struct Trial {
+    /// Every payload on the channel asked for, in order.
+    messages: Vec<Vec<u8>>,
+    verdict: String,
+    /// Every (channel, `header.source`) seen.
+    published: BTreeSet<(String, String)>,
+}
+
+fn trial_messages(spec: &TrialSpec, channel: &'static str) -> Trial {
+    let seen = Arc::new(Mutex::new((Vec::new(), BTreeSet::new())));
     let tap = {
         let seen = Arc::clone(&seen);
         Box::new(move |c: &Arc<str>, data: &[u8]| {
+            let header = Header::decode_body(&mut Reader::new(&data[8..])).unwrap();
+            let mut seen = seen.lock().unwrap();
+            seen.1.insert((c.to_string(), header.source));
             if &**c == channel {
-                seen.lock().unwrap().push(data.to_vec());
+                seen.0.push(data.to_vec());
             }
         })
     };
     let out = run_trial(spec, Some(tap)).unwrap();
-    let msgs = seen.lock().unwrap().clone();
-    (msgs, out.verdict().to_owned())
+    let (messages, published) = seen.lock().unwrap().clone();
+    Trial {
+        messages,
+        verdict: out.verdict().to_owned(),
+        published,
+    }
 }
 
 #[test]
 fn the_same_seed_gives_the_same_messages() {
     let mut s = spec(SceneKind::Mirror, 2);
     s.max_duration_s = 3.0;
-    let (a, _) = trial_messages(&s, BELIEF);
-    let (b, _) = trial_messages(&s, BELIEF);
+    let a = trial_messages(&s, BELIEF).messages;
+    let b = trial_messages(&s, BELIEF).messages;
     assert_eq!(a.len(), 91, "one belief per frame");
     assert!(a == b, "beliefs differ between two runs of the same seed");
-    let (e1, _) = trial_messages(&s, SELF_EVIDENCE);
+    let e1 = trial_messages(&s, SELF_EVIDENCE).messages;
     assert_eq!(e1.len(), 91, "one SELF_EVIDENCE per frame");
     for (i, m) in e1.iter().enumerate() {
         assert_eq!(SelfEvidence::decode(m).unwrap().header.seq, i as i64);
@@ -117,24 +133,31 @@ fn garbage_on_every_input_is_counted_and_the_actors_go_on() {
 }
 
 /// The paper's result (Sec. 3.1): the robot recognises itself in the mirror, by outcome 3.
+/// On the way (a training included) every actor publishes exactly the channels the graph
+/// declares for it.
 #[test]
 fn the_mirror_is_self() {
-    let (e, verdict) = trial_messages(&spec(SceneKind::Mirror, 1), SELF_EVIDENCE);
-    assert_eq!(verdict, "self");
-    let last = SelfEvidence::decode(e.last().unwrap()).unwrap();
+    let t = trial_messages(&spec(SceneKind::Mirror, 1), SELF_EVIDENCE);
+    assert_eq!(t.verdict, "self");
+    let last = SelfEvidence::decode(t.messages.last().unwrap()).unwrap();
     assert!(last.reason.starts_with("outcome 3"), "{last:?}");
+    let declared: BTreeSet<(String, String)> = actors::graph::in_process()
+        .iter()
+        .flat_map(|a| a.writes().map(|c| (c.to_owned(), a.name.to_owned())))
+        .collect();
+    assert_eq!(t.published, declared);
 }
 
 #[test]
 fn another_robot_is_other() {
-    let (_, verdict) = trial_messages(&spec(SceneKind::Robot, 1), SELF_EVIDENCE);
-    assert_eq!(verdict, "other");
+    let t = trial_messages(&spec(SceneKind::Robot, 1), SELF_EVIDENCE);
+    assert_eq!(t.verdict, "other");
 }
 
 #[test]
 fn a_static_room_is_other_after_the_collection_timeout() {
-    let (e, verdict) = trial_messages(&spec(SceneKind::Static, 1), SELF_EVIDENCE);
-    assert_eq!(verdict, "other");
-    let last = SelfEvidence::decode(e.last().unwrap()).unwrap();
+    let t = trial_messages(&spec(SceneKind::Static, 1), SELF_EVIDENCE);
+    assert_eq!(t.verdict, "other");
+    let last = SelfEvidence::decode(t.messages.last().unwrap()).unwrap();
     assert!((last.time_to_decision_s - 20.0).abs() < 0.1, "{last:?}");
 }

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod config;
 pub mod demo;
 pub mod experiment;
+pub mod graph;
 pub mod launch;
 pub mod log_info;
 pub mod record;

@@ -107,22 +107,38 @@ impl LaunchFile {
     /// `exec` per node, and a bus this binary can open.
     pub fn load(path: &Path) -> Result<Self, LaunchFileError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| LaunchFileError::Read {
-            path: shown.clone(),
-            source,
-        })?;
-        Self::parse(&shown, &text)
+        Self::parse(&shown, &read(path, &shown)?)
+    }
+
+    /// Reads and checks `path` as [`LaunchFile::load`] does, except that its bus may need a
+    /// backend this binary was built without (for `selfother graph`, which opens no bus).
+    pub fn load_any_bus(path: &Path) -> Result<Self, LaunchFileError> {
+        let shown = path.display().to_string();
+        let file = Self::parse_nodes(&shown, &read(path, &shown)?)?;
+        match bus::check_url(&file.bus) {
+            Ok(_) | Err(bus::BusError::NotBuilt { .. }) => Ok(file),
+            Err(source) => Err(LaunchFileError::Bus {
+                path: shown,
+                source,
+            }),
+        }
     }
 
     /// Parses and checks launch-file text; `path` names it in errors.
     pub fn parse(path: &str, text: &str) -> Result<Self, LaunchFileError> {
-        let file: LaunchFile = toml::from_str(text).map_err(|e| LaunchFileError::Parse {
-            path: path.to_owned(),
-            source: Box::new(e),
-        })?;
+        let file = Self::parse_nodes(path, text)?;
         bus::check_url(&file.bus).map_err(|source| LaunchFileError::Bus {
             path: path.to_owned(),
             source,
+        })?;
+        Ok(file)
+    }
+
+    /// Parses launch-file text and checks everything but the bus.
+    fn parse_nodes(path: &str, text: &str) -> Result<Self, LaunchFileError> {
+        let file: LaunchFile = toml::from_str(text).map_err(|e| LaunchFileError::Parse {
+            path: path.to_owned(),
+            source: Box::new(e),
         })?;
         let bad = |node: &Node, reason: &str| LaunchFileError::Node {
             path: path.to_owned(),
@@ -149,6 +165,13 @@ impl LaunchFile {
             .filter(|n| n.host.as_deref() == host)
             .collect()
     }
+}
+
+fn read(path: &Path, shown: &str) -> Result<String, LaunchFileError> {
+    std::fs::read_to_string(path).map_err(|source| LaunchFileError::Read {
+        path: shown.to_owned(),
+        source,
+    })
 }
 
 impl Node {

@@ -57,6 +57,7 @@ impl ContingencyNode {
 impl Node for ContingencyNode {
     const NAME: &'static str = "contingency";
     const INPUTS: &'static [&'static str] = &[JOINT_STATE, VISUAL_FEATURES];
+    const OUTPUTS: &'static [&'static str] = &[CONTINGENCY];
 
     fn handle(&mut self, channel: &str, data: &[u8], out: &mut Outbox) -> Result<(), NodeError> {
         if channel == JOINT_STATE {

@@ -291,6 +291,7 @@ fn reason_text(r: Reason) -> &'static str {
 impl Node for EvidenceNode {
     const NAME: &'static str = "evidence";
     const INPUTS: &'static [&'static str] = &[BELIEF, CONTINGENCY, MDN_MODEL, ACTOR_STATUS];
+    const OUTPUTS: &'static [&'static str] = &[SELF_EVIDENCE, TRAINING_SET];
 
     fn handle(&mut self, channel: &str, data: &[u8], out: &mut Outbox) -> Result<(), NodeError> {
         match channel {

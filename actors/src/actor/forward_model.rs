@@ -127,6 +127,7 @@ fn failed(header: Header, samples: usize, why: &str) -> MdnModel {
 impl Node for ForwardModelNode {
     const NAME: &'static str = "forward-model";
     const INPUTS: &'static [&'static str] = &[TRAINING_SET, BELIEF];
+    const OUTPUTS: &'static [&'static str] = &[MDN_MODEL, PREDICTION];
 
     fn handle(&mut self, channel: &str, data: &[u8], out: &mut Outbox) -> Result<(), NodeError> {
         if channel == TRAINING_SET {

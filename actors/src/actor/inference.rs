@@ -272,6 +272,7 @@ impl Node for InferenceNode {
         TRAINING_SET,
         MDN_MODEL,
     ];
+    const OUTPUTS: &'static [&'static str] = &[BELIEF, ARM_VELOCITY_CMD];
 
     fn handle(&mut self, channel: &str, data: &[u8], out: &mut Outbox) -> Result<(), NodeError> {
         match channel {

@@ -16,6 +16,10 @@ pub enum NodeError {
     /// An output could not be encoded (a bug: array sizes disagree with their length fields).
     #[error(transparent)]
     Encode(#[from] EncodeError),
+    /// An output on a channel the node does not declare in [`Node::OUTPUTS`] (a bug: the
+    /// declaration is stale); it is not published.
+    #[error("{channel} is not one of the node's OUTPUTS; not published")]
+    Undeclared { channel: &'static str },
 }
 
 impl NodeError {
@@ -25,15 +29,27 @@ impl NodeError {
     }
 }
 
-/// The messages one input produced, in publishing order.
-#[derive(Debug, Default)]
+/// The messages one input produced, in publishing order, on declared channels only.
+#[derive(Debug)]
 pub struct Outbox {
+    outputs: &'static [&'static str],
     messages: Vec<(&'static str, Vec<u8>)>,
 }
 
 impl Outbox {
-    /// Encodes `msg` for `channel`.
+    /// An empty outbox for a node that publishes on `outputs` ([`Node::OUTPUTS`]).
+    pub fn new(outputs: &'static [&'static str]) -> Self {
+        Self {
+            outputs,
+            messages: Vec::new(),
+        }
+    }
+
+    /// Encodes `msg` for `channel`, which must be one of the outputs.
     pub fn publish<M: Message>(&mut self, channel: &'static str, msg: &M) -> Result<(), NodeError> {
+        if !self.outputs.contains(&channel) {
+            return Err(NodeError::Undeclared { channel });
+        }
         self.messages.push((channel, msg.encode()?));
         Ok(())
     }
@@ -56,6 +72,9 @@ pub trait Node: Send + Unpin + 'static {
     const NAME: &'static str;
     /// The channels it listens to.
     const INPUTS: &'static [&'static str];
+    /// The channels `handle` publishes on (the shell adds `ACTOR_STATUS`, its heartbeat);
+    /// [`Outbox::publish`] refuses any other.
+    const OUTPUTS: &'static [&'static str];
 
     /// Handles one message. On error nothing it published so far for this input is lost:
     /// the shell publishes the outbox either way.
@@ -73,5 +92,20 @@ pub fn header(source: &str, utime: i64, seq: i64) -> Header {
         utime,
         seq,
         source: source.to_owned(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_undeclared_channel_is_refused() {
+        let mut out = Outbox::new(&["A"]);
+        let msg = Header::default();
+        out.publish("A", &msg).unwrap();
+        let e = out.publish("B", &msg).unwrap_err();
+        assert!(matches!(e, NodeError::Undeclared { channel: "B" }), "{e}");
+        assert_eq!(out.messages().len(), 1);
     }
 }

@@ -58,6 +58,7 @@ impl PerceptionNode {
 impl Node for PerceptionNode {
     const NAME: &'static str = "perception";
     const INPUTS: &'static [&'static str] = &[CAMERA_RGB];
+    const OUTPUTS: &'static [&'static str] = &[VISUAL_FEATURES];
 
     fn handle(&mut self, _: &str, data: &[u8], out: &mut Outbox) -> Result<(), NodeError> {
         let img = Image::decode(data)?;

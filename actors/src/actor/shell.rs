@@ -219,7 +219,7 @@ impl<N: Node> Handler<Input> for NodeActor<N> {
         let channel = &*input.channel;
         self.counters(channel).received += 1;
         self.totals.received += 1;
-        let mut out = Outbox::default();
+        let mut out = Outbox::new(N::OUTPUTS);
         let result = self.node.handle(channel, &input.data, &mut out);
         match result {
             Ok(()) => {
