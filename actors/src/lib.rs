@@ -13,6 +13,7 @@ pub mod contingency;
 pub mod edge;
 pub mod evidence;
 pub mod forward_model;
+pub mod graph;
 pub mod inference;
 pub mod nn;
 pub mod perception;
