@@ -1,24 +1,38 @@
 #!/usr/bin/env bash
 # Runs every test of selfother. Installs what the full suite needs when it is missing:
 #   Debian: liblcm-dev liblcm-bin libglib2.0-dev (LCM 1.3.1, lcm-gen, lcm-logger, lcm-logplayer),
-#           libclang-dev clang (bindgen), pkg-config
+#           libclang-dev clang (bindgen), pkg-config, libssl-dev (roslibrust links OpenSSL),
+#           ROS 1 (bookworm's ros_comm 1.15): ros-core (roscore, roslaunch), python3-rospy,
+#           python3-rostopic, python3-rosbag and the std/sensor/trajectory message packages
+#           (the stock clients the ROS bridge and the fake TIAGo are tested against)
 #   PyPI:   lcm==1.5.3 in target/pyenv (Python peer for the interop and event-log tests)
 # Then: formatting, clippy, the default (no system package) build, and the whole suite with
 # every feature on.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-need_debs=()
-for pkg in liblcm-dev liblcm-bin libglib2.0-dev libclang-dev clang pkg-config; do
-    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need_debs+=("$pkg")
-done
-if [ ${#need_debs[@]} -gt 0 ]; then
-    echo "== installing Debian packages: ${need_debs[*]}"
-    SUDO=""
-    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need_debs[@]}" >/dev/null
-fi
+# install_debs FLAGS PKG...: installs those of PKG that are missing.
+install_debs() {
+    local flags=$1
+    shift
+    local need=()
+    for pkg in "$@"; do
+        dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need+=("$pkg")
+    done
+    [ ${#need[@]} -gt 0 ] || return 0
+    echo "== installing Debian packages: ${need[*]}"
+    local sudo=""
+    [ "$(id -u)" -eq 0 ] || sudo="sudo"
+    if [ -z "${APT_UPDATED:-}" ]; then
+        $sudo apt-get update -qq
+        APT_UPDATED=1
+    fi
+    # shellcheck disable=SC2086
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq $flags "${need[@]}" >/dev/null
+}
+install_debs "" liblcm-dev liblcm-bin libglib2.0-dev libclang-dev clang pkg-config libssl-dev
+install_debs --no-install-recommends ros-core python3-rospy python3-rostopic python3-rosbag \
+    python3-std-msgs python3-sensor-msgs python3-trajectory-msgs
 
 # A 640x480 frame over udpm needs a 4 MiB socket buffer (recv_buf_size=4194304 in the URLs);
 # the kernel caps it at net.core.rmem_max.

@@ -357,6 +357,8 @@ impl Bridge {
             }
         }
         self.publish_status();
+        // roslibrust unregisters from the master in tasks of its own: give them a moment.
+        tokio::time::sleep(Duration::from_millis(300)).await;
     }
 
     async fn session(
@@ -433,6 +435,9 @@ impl Bridge {
                         // Let the hold leave before the connection goes.
                         tokio::time::sleep(Duration::from_millis(200)).await;
                         return SessionEnd::Stopped;
+                    }
+                    if !nh.is_ok() {
+                        return SessionEnd::Reconnect("the ROS master shut this node down (another node took its name?)".into());
                     }
                     let now = self.now_us();
                     if self.deadman.expired(now) {
