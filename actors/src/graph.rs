@@ -2,8 +2,8 @@
 //!
 //! Each algorithm actor declares its channels on its [`Node`] (`INPUTS`, `OUTPUTS`; the shell
 //! adds the `ACTOR_STATUS` heartbeat); the actors that are not nodes — the simulator
-//! ([`sim`]), the ROS 1 bridge ([`ros1_bridge`]) and the recorder ([`recorder`]) — declare
-//! theirs here. From a set of [`ActorSpec`]s come its [`channels`] with their writers and
+//! ([`sim`]), the ROS 1 bridge ([`ros1_bridge`]), the fake TIAGo ([`fake_tiago`]) and the
+//! recorder ([`recorder`]) — declare theirs here. From a set of [`ActorSpec`]s come its [`channels`] with their writers and
 //! readers, the [`edges`] between actors, and [`check`]: has every input a writer in the set?
 
 use bus::ChannelPattern;
@@ -137,6 +137,24 @@ pub mod ros1_bridge {
     };
 }
 
+/// The fake TIAGo (`selfother actor fake-tiago`): the simulator on ROS topics, which the
+/// ROS 1 bridge brings onto the bus; on the bus itself only its heartbeat, and the verdict it
+/// may stop after.
+pub mod fake_tiago {
+    use super::{ActorSpec, SpecKind};
+    use crate::channels::{ACTOR_STATUS, SELF_EVIDENCE};
+
+    pub const INPUTS: &[&str] = &[SELF_EVIDENCE];
+    pub const OUTPUTS: &[&str] = &[ACTOR_STATUS];
+    pub const SPEC: ActorSpec = ActorSpec {
+        name: "fake-tiago",
+        kind: SpecKind::Edge,
+        inputs: INPUTS,
+        optional: INPUTS,
+        outputs: OUTPUTS,
+    };
+}
+
 /// The recorder (`selfother record`, `selfother actor recorder`): every channel to an LCM
 /// log (`--channel` narrows it; the graph does not).
 pub mod recorder {
@@ -166,6 +184,7 @@ pub fn in_process() -> Vec<ActorSpec> {
 pub fn every_actor() -> Vec<ActorSpec> {
     let mut all = in_process();
     all.insert(1, ros1_bridge::SPEC);
+    all.insert(2, fake_tiago::SPEC);
     all.push(recorder::SPEC);
     all
 }

@@ -6,13 +6,11 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use actors::pipeline::{run_trial, TrialSpec};
-use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sim::{SceneConfig, SceneKind};
 
 use crate::report::collect::{Collector, Progress};
-use crate::report::plots;
-use crate::report::summary::Summary;
+use crate::report::{outputs, plots};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -73,46 +71,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     )?;
     bar.finish();
 
-    let trace = collector.trace(scene, a.seed, &outcome);
     let th = plots::Thresholds::from(&spec.settings.config.evidence);
-    let figures = plots::write_all(&trace, &a.out, &th)
-        .with_context(|| format!("drawing the figures in {}", a.out.display()))?;
-    let summary = Summary::new(
-        scene,
-        a.seed,
-        &outcome,
-        trace.training.len(),
-        collector.fit_error(),
-        figures.clone(),
-    );
-    let path = a.out.join("summary.json");
-    summary.write(&path)?;
-    let csv = a.out.join("frames.csv");
-    crate::report::csv::write_frames(&trace.frames, &csv)
-        .with_context(|| format!("writing {}", csv.display()))?;
-
-    println!(
-        "verdict: {}{} — {}",
-        summary.verdict,
-        summary
-            .time_to_decision_s
-            .map(|t| format!(" after {t:.1} s"))
-            .unwrap_or_default(),
-        summary.reason
-    );
-    println!(
-        "{:.1} s of sim time in {:.1} s ({:.1}x real time), {} frames; forward model: {}",
-        summary.sim_time_s,
-        summary.wall_time_s,
-        summary.real_time_factor,
-        summary.frames,
-        match summary.fit_error_px {
-            Some(px) => format!("{} samples, fit error {px:.1} px", summary.training_samples),
-            None => "not trained".into(),
-        }
-    );
-    for f in figures.iter().chain([&path, &csv]) {
-        println!("  {}", f.display());
-    }
+    let (summary, files) = outputs::write(&collector, &outcome, scene, a.seed, &a.out, &th)?;
+    outputs::print(&summary, &files);
     Ok(())
 }

@@ -1,11 +1,14 @@
-//! `selfother launch FILE [--host NAME]`: start the launch file's nodes as child processes and
-//! supervise them (see `launch::supervisor`).
+//! `selfother launch FILE [--host NAME] [--scene S --seed N --out DIR]`: start the launch
+//! file's nodes as child processes and supervise them (see `launch::supervisor`); with
+//! `--out`, record the run and leave what `selfother demo` leaves (see `launch::trial`).
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::{bail, Context};
 
-use crate::launch::{supervise, LaunchFile, Outcome};
+use crate::launch::{supervise, trial, LaunchFile, Outcome, Trial};
+use crate::report::{outputs, plots};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -13,13 +16,43 @@ pub struct Args {
     #[arg(value_name = "FILE")]
     file: PathBuf,
     /// Start the nodes of this host (without it: the nodes that name no host).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "all_hosts")]
     host: Option<String>,
+    /// Start every node, whatever its host: the whole system on this machine.
+    #[arg(long)]
+    all_hosts: bool,
+    /// The scene for the simulator edge (`actor sim`, `actor fake-tiago`, `demo`).
+    #[arg(long)]
+    scene: Option<sim::SceneKind>,
+    /// The trial's seed, for the simulator edge and the algorithm actors.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Record the run to DIR/run.lcm and, when it ends, write the figures, summary.json and
+    /// frames.csv there, as `selfother demo` does (from the recorded SELF_EVIDENCE and the
+    /// actors' messages: it works for a real robot too).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let file = LaunchFile::load(&a.file)?;
-    let nodes = file.nodes_for(a.host.as_deref());
+    let mut file = LaunchFile::load(&a.file)?;
+    let trial = Trial {
+        scene: a.scene.map(|s| s.name().to_owned()),
+        seed: a.seed,
+    };
+    file.nodes.iter_mut().for_each(|n| trial.apply(n));
+    let log = a.out.as_ref().map(|dir| dir.join("run.lcm"));
+    if let (Some(dir), Some(log)) = (&a.out, &log) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut recorder = trial::recorder(log);
+        recorder.host = a.host.clone();
+        // First, so that it hears the run from its start.
+        file.nodes.insert(0, recorder);
+    }
+    let nodes = match a.all_hosts {
+        true => file.nodes.iter().collect(),
+        false => file.nodes_for(a.host.as_deref()),
+    };
     if nodes.is_empty() {
         bail!(
             "{} has no nodes for {}",
@@ -33,7 +66,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let exe = std::env::current_exe().context("finding the selfother binary")?;
     let stop = super::stop_on_signals()?;
-    match supervise(&file, &nodes, &exe.to_string_lossy(), &stop) {
+    let started = Instant::now();
+    let result = match supervise(&file, &nodes, &exe.to_string_lossy(), &stop) {
         Outcome::Finished | Outcome::Stopped => Ok(()),
         Outcome::RequiredEnded { node, status } if status == "exit status: 0" => {
             eprintln!("[launch] required node {node} finished; stopped the others");
@@ -43,5 +77,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             bail!("required node {node} ended ({status}); stopped the others")
         }
         Outcome::Failed(nodes) => bail!("nodes failed: {}", nodes.join(", ")),
+    };
+    if let (Some(dir), Some(log)) = (&a.out, &log) {
+        let (collector, outcome) = outputs::from_log(log, started.elapsed().as_secs_f64())?;
+        let (scene, seed) = trial::scene_and_seed(&file);
+        let th = plots::Thresholds::from(&actors::config::Config::default().evidence);
+        let (summary, files) = outputs::write(&collector, &outcome, &scene, seed, dir, &th)?;
+        outputs::print(&summary, &files);
     }
+    result
 }

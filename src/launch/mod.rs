@@ -2,6 +2,8 @@
 
 pub mod file;
 pub mod supervisor;
+pub mod trial;
 
 pub use file::LaunchFile;
 pub use supervisor::{supervise, Outcome};
+pub use trial::Trial;
