@@ -1,0 +1,213 @@
+//! What the tests that start real servers share: child processes in their own process groups
+//! (stopped with SIGINT, then SIGKILL, when dropped: nothing outlives a test), their output
+//! collected, a roscore of the test's own on a loopback port, and ports unique to the test run.
+
+#![allow(dead_code)]
+
+use std::io::{BufRead, BufReader};
+use std::os::unix::process::CommandExt;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicU16, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// A port no other test of this run (or of a run in parallel) uses: from the process id, then
+/// counting up.
+pub fn port() -> u16 {
+    static NEXT: AtomicU16 = AtomicU16::new(0);
+    let base = 20_000 + (std::process::id() % 2_000) as u16 * 16;
+    base + NEXT.fetch_add(1, Ordering::Relaxed)
+}
+
+/// An LCM udpm URL on loopback (ttl 0) on `port`.
+pub fn lcm_url(port: u16) -> String {
+    format!("udpm://239.255.76.67:{port}?ttl=0&recv_buf_size=4194304")
+}
+
+/// The environment every ROS client of a test gets: its master on loopback.
+pub fn ros_env(port: u16) -> Vec<(String, String)> {
+    vec![
+        ("ROS_MASTER_URI".into(), format!("http://127.0.0.1:{port}")),
+        ("ROS_IP".into(), "127.0.0.1".into()),
+        ("ROS_HOSTNAME".into(), "127.0.0.1".into()),
+        ("ROS_HOME".into(), std::env::temp_dir().join(format!("selfother-ros-{port}")).display().to_string()),
+        // Debian's rospy, not another python3 on PATH.
+        ("PATH".into(), format!("/usr/bin:{}", std::env::var("PATH").unwrap_or_default())),
+    ]
+}
+
+/// A child process in its own process group, its stdout and stderr lines collected.
+pub struct Proc {
+    pub name: String,
+    child: Child,
+    output: Arc<Mutex<Vec<String>>>,
+    done: Option<ExitStatus>,
+}
+
+impl Proc {
+    /// Starts `program` with `args` and `env` added to the environment.
+    pub fn spawn(name: &str, program: &str, args: &[&str], env: &[(String, String)]) -> Self {
+        let mut cmd = Command::new(program);
+        cmd.args(args)
+            .envs(env.iter().cloned())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .process_group(0);
+        let mut child = cmd
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {program}: {e}"));
+        let output = Arc::new(Mutex::new(Vec::new()));
+        for pipe in [
+            Box::new(child.stdout.take().unwrap()) as Box<dyn std::io::Read + Send>,
+            Box::new(child.stderr.take().unwrap()),
+        ] {
+            let output = Arc::clone(&output);
+            std::thread::spawn(move || {
+                for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+                    output.lock().unwrap().push(line);
+                }
+            });
+        }
+        Self {
+            name: name.into(),
+            child,
+            output,
+            done: None,
+        }
+    }
+
+    /// `selfother ARGS`.
+    pub fn selfother(name: &str, args: &[&str], env: &[(String, String)]) -> Self {
+        let mut env = env.to_vec();
+        env.push(("SELFOTHER_LOG".into(), "info".into()));
+        Self::spawn(name, env!("CARGO_BIN_EXE_selfother"), args, &env)
+    }
+
+    /// Everything it printed so far.
+    pub fn text(&self) -> String {
+        self.output.lock().unwrap().join("\n")
+    }
+
+    /// Waits until some line it printed contains `want`, at most `timeout`.
+    pub fn until(&self, want: &str, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        while Instant::now() < deadline {
+            if self.output.lock().unwrap().iter().any(|l| l.contains(want)) {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        false
+    }
+
+    fn group_signal(&self, sig: libc::c_int) {
+        // SAFETY: kill(2) on the process group of a child we spawned with process_group(0).
+        unsafe {
+            libc::kill(-(self.child.id() as libc::pid_t), sig);
+        }
+    }
+
+    /// Whether it is still running.
+    pub fn running(&mut self) -> bool {
+        if self.done.is_none() {
+            self.done = self.child.try_wait().ok().flatten();
+        }
+        self.done.is_none()
+    }
+
+    /// Waits for it to end by itself, at most `timeout` (then kills it and panics).
+    pub fn wait(&mut self, timeout: Duration) -> ExitStatus {
+        let deadline = Instant::now() + timeout;
+        while self.running() {
+            if Instant::now() > deadline {
+                self.group_signal(libc::SIGKILL);
+                panic!("{} did not end in {timeout:?}:\n{}", self.name, self.text());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.done.unwrap()
+    }
+
+    /// SIGINT to its group, then waits (SIGKILL after 20 s); its exit status.
+    pub fn interrupt(&mut self) -> ExitStatus {
+        if self.running() {
+            self.group_signal(libc::SIGINT);
+        }
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while self.running() && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        if self.running() {
+            self.group_signal(libc::SIGKILL);
+        }
+        self.child.wait().unwrap()
+    }
+
+    /// SIGKILL to its group, at once.
+    pub fn kill(&mut self) {
+        self.group_signal(libc::SIGKILL);
+        let _ = self.child.wait();
+        self.done = self.child.try_wait().ok().flatten();
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if self.running() {
+            self.group_signal(libc::SIGINT);
+            let deadline = Instant::now() + Duration::from_secs(5);
+            while self.running() && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            self.group_signal(libc::SIGKILL);
+            let _ = self.child.wait();
+        }
+    }
+}
+
+/// A roscore of the test's own on 127.0.0.1:`port`; stopped when dropped.
+pub struct Roscore {
+    pub port: u16,
+    pub proc: Proc,
+}
+
+impl Roscore {
+    /// Starts it and waits until the master answers (at most 30 s).
+    pub fn start(port: u16) -> Self {
+        let p = port.to_string();
+        let proc = Proc::spawn("roscore", "/usr/bin/roscore", &["-p", &p], &ros_env(port));
+        let core = Self { port, proc };
+        core.await_master();
+        core
+    }
+
+    /// Waits until `rosnode list` answers.
+    pub fn await_master(&self) {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        loop {
+            let ok = Command::new("/usr/bin/rosnode")
+                .arg("list")
+                .envs(ros_env(self.port))
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .is_ok_and(|s| s.success());
+            if ok {
+                return;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "roscore on {} did not come up:\n{}",
+                self.port,
+                self.proc.text()
+            );
+            std::thread::sleep(Duration::from_millis(200));
+        }
+    }
+
+    /// The environment its clients need.
+    pub fn env(&self) -> Vec<(String, String)> {
+        ros_env(self.port)
+    }
+}
