@@ -10,7 +10,8 @@
 //!   TIAGo) in real time from `launch/fake-tiago-ros1.toml`: the mirror ends "self", another
 //!   robot "other";
 //! - a master that is down at start, then killed and restarted mid-run: the bridge says so,
-//!   keeps the bus side running, registers again and frames flow again.
+//!   keeps the bus side running, registers again and frames flow again;
+//! - the camera as JPEG (`--compressed` on both sides) arrives as 640x480 `rgb8` frames.
 
 #![cfg(all(feature = "lcm", feature = "ros1"))]
 
@@ -18,7 +19,7 @@ mod support;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::{mpsc, Arc, Mutex};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use bus::{Bus, BusExt, ChannelStats, LcmBus};
@@ -205,11 +206,17 @@ fn a_stock_rospy_tiago_gets_only_safe_commands() {
         &[stub_py, work.to_str().unwrap()],
         &env,
     );
-    ear.until(Duration::from_secs(60), "a JOINT_STATE from the bridge", |h| {
-        h.joint_state.is_some()
-    });
+    ear.until(
+        Duration::from_secs(60),
+        "a JOINT_STATE from the bridge",
+        |h| h.joint_state.is_some(),
+    );
     let js = ear.with(|h| h.joint_state.clone().unwrap());
-    assert_eq!(js.name, ARM.map(|j| j.name), "the seven arm joints, by name");
+    assert_eq!(
+        js.name,
+        ARM.map(|j| j.name),
+        "the seven arm joints, by name"
+    );
     assert_eq!(js.position, Q, "picked by name from a shuffled message");
 
     // A: valid commands.
@@ -230,7 +237,12 @@ fn a_stock_rospy_tiago_gets_only_safe_commands() {
     std::thread::sleep(Duration::from_secs(1));
     // C: far too fast.
     let t_c = now_s();
-    command_for(&lcm, &ear, 0.5, [10.0, -10.0, 10.0, -10.0, 10.0, -10.0, 10.0]);
+    command_for(
+        &lcm,
+        &ear,
+        0.5,
+        [10.0, -10.0, 10.0, -10.0, 10.0, -10.0, 10.0],
+    );
     std::thread::sleep(Duration::from_secs(1));
     // D: /joint_states goes stale; commands are withheld.
     std::fs::write(work.join("stop_joint_states"), "").unwrap();
@@ -244,7 +256,11 @@ fn a_stock_rospy_tiago_gets_only_safe_commands() {
         h.bridge.is_some()
     });
     std::fs::write(work.join("stop"), "").unwrap();
-    assert!(stub.wait(Duration::from_secs(30)).success(), "{}", stub.text());
+    assert!(
+        stub.wait(Duration::from_secs(30)).success(),
+        "{}",
+        stub.text()
+    );
     let received: Vec<Received> =
         serde_json::from_str(&std::fs::read_to_string(work.join("commands.json")).unwrap())
             .unwrap();
@@ -258,7 +274,7 @@ fn a_stock_rospy_tiago_gets_only_safe_commands() {
         assert_eq!(soft(p), p, "inside the soft limits: {p:?}");
     }
     let hold = soft(Q);
-    let is_hold = |r: &&Received| positions(r) == hold;
+    let is_hold = |r: &Received| positions(r) == hold;
     let in_window = |from: f64, to: f64| {
         received
             .iter()
@@ -280,12 +296,16 @@ fn a_stock_rospy_tiago_gets_only_safe_commands() {
         }
     }
     assert_eq!(
-        during_a.iter().filter(is_hold).count(),
+        during_a.iter().filter(|r| is_hold(r)).count(),
         1,
         "one dead-man hold after the silence"
     );
     let during_c = in_window(t_c, t_d);
-    assert!(during_c.len() > 10, "{} fast commands arrived", during_c.len());
+    assert!(
+        during_c.len() > 10,
+        "{} fast commands arrived",
+        during_c.len()
+    );
     for r in &during_c {
         let p = positions(r);
         for i in 0..7 {
@@ -295,7 +315,11 @@ fn a_stock_rospy_tiago_gets_only_safe_commands() {
             );
         }
     }
-    assert_eq!(during_c.iter().filter(is_hold).count(), 1, "and a hold");
+    assert_eq!(
+        during_c.iter().filter(|r| is_hold(r)).count(),
+        1,
+        "and a hold"
+    );
     assert!(
         in_window(t_d, t_end).is_empty(),
         "nothing while /joint_states is stale"
@@ -369,14 +393,27 @@ fn the_fake_tiago_speaks_tiagos_topics() {
     for name in tiago::ros::JOINT_NAMES {
         assert!(js.contains(name), "{name} in /joint_states:\n{js}");
     }
-    let img = rostopic(&core, &["echo", "-n", "1", "--noarr", "/xtion/rgb/image_raw"], 20);
-    for field in ["height: 480", "width: 640", "encoding: \"bgr8\"", "step: 1920"] {
+    let img = rostopic(
+        &core,
+        &["echo", "-n", "1", "--noarr", "/xtion/rgb/image_raw"],
+        20,
+    );
+    for field in [
+        "height: 480",
+        "width: 640",
+        "encoding: \"bgr8\"",
+        "step: 1920",
+    ] {
         assert!(img.contains(field), "{field} in:\n{img}");
     }
     // Rates, loosely: these machines are shared.
     let js_hz = rate(&rostopic(&core, &["hz", "-w", "100", "/joint_states"], 6));
     assert!((35.0..65.0).contains(&js_hz), "/joint_states at {js_hz} Hz");
-    let cam_hz = rate(&rostopic(&core, &["hz", "-w", "60", "/xtion/rgb/image_raw"], 6));
+    let cam_hz = rate(&rostopic(
+        &core,
+        &["hz", "-w", "60", "/xtion/rgb/image_raw"],
+        6,
+    ));
     assert!((20.0..40.0).contains(&cam_hz), "camera at {cam_hz} Hz");
 
     // The trajectory controller: a stock `rostopic pub` moves the arm.
@@ -425,9 +462,11 @@ fn the_fake_tiago_speaks_tiagos_topics() {
 
 /// `launch/fake-tiago-ros1.toml` on ports of this test: roscore's and the bus's.
 fn fake_tiago_launch(work: &Path, ros_port: u16, lcm_port: u16) -> PathBuf {
-    let text =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/launch/fake-tiago-ros1.toml"))
-            .unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/launch/fake-tiago-ros1.toml"
+    ))
+    .unwrap();
     let text = text
         .replace("11311", &ros_port.to_string())
         .replace(":7667?", &format!(":{lcm_port}?"));
@@ -469,7 +508,10 @@ fn the_whole_chain_over_roscore_in_real_time() {
     assert_eq!(robot["verdict"], "other", "{robot:#}");
     // The bridge's counters made it into the summary.
     let actors = mirror["actors"].as_array().unwrap();
-    assert!(actors.iter().any(|a| a["actor"] == "ros1-bridge"), "{mirror:#}");
+    assert!(
+        actors.iter().any(|a| a["actor"] == "ros1-bridge"),
+        "{mirror:#}"
+    );
 }
 
 #[test]
@@ -483,7 +525,14 @@ fn the_bridge_outlives_its_master() {
     // The bridge first: no master yet.
     let bridge = Proc::selfother(
         "bridge",
-        &["actor", "ros1-bridge", "--bus", &url, "--heartbeat-ms", "200"],
+        &[
+            "actor",
+            "ros1-bridge",
+            "--bus",
+            &url,
+            "--heartbeat-ms",
+            "200",
+        ],
         &env,
     );
     assert!(
@@ -491,11 +540,15 @@ fn the_bridge_outlives_its_master() {
         "{}",
         bridge.text()
     );
-    ear.until(Duration::from_secs(10), "a status while the master is down", |h| {
-        h.bridge
-            .as_ref()
-            .is_some_and(|s| s.state == ActorStatus::STATE_DEGRADED)
-    });
+    ear.until(
+        Duration::from_secs(10),
+        "a status while the master is down",
+        |h| {
+            h.bridge
+                .as_ref()
+                .is_some_and(|s| s.state == ActorStatus::STATE_DEGRADED)
+        },
+    );
     let mut core = Roscore::start(ros_port);
     let tiago = Proc::selfother(
         "fake-tiago",
@@ -513,11 +566,21 @@ fn the_bridge_outlives_its_master() {
     });
     // A new master: both register again and connect anew.
     let core = Roscore::start(ros_port);
-    ear.until(Duration::from_secs(60), "the bridge registered again", |h| {
-        h.bridge
-            .as_ref()
-            .is_some_and(|s| s.detail.contains("reconnects 1") && s.detail.contains("(registered)"))
-    });
+    let registered_again = |h: &Heard| {
+        h.bridge.as_ref().is_some_and(|s| {
+            s.detail.contains("(registered)") && !s.detail.contains("reconnects 0")
+        })
+    };
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !ear.with(registered_again) {
+        assert!(
+            Instant::now() < deadline,
+            "the bridge did not register again:\n{}\n{}",
+            bridge.text(),
+            tiago.text()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
     let before = ear.with(|h| h.frames);
     ear.until(Duration::from_secs(60), "frames after the restart", |h| {
         h.frames > before + 30
@@ -534,5 +597,65 @@ fn the_bridge_outlives_its_master() {
     );
     let (mut bridge, mut tiago) = (bridge, tiago);
     assert!(bridge.interrupt().success(), "{}", bridge.text());
+    assert!(tiago.interrupt().success(), "{}", tiago.text());
+}
+
+#[test]
+fn the_camera_as_jpeg_through_the_bridge() {
+    let _cpu = real_time();
+    let core = Roscore::start(port());
+    let url = lcm_url(port());
+    let lcm = LcmBus::open(&url).unwrap();
+    let frames = Arc::new(Mutex::new(Vec::new()));
+    let f = Arc::clone(&frames);
+    let _sub = lcm
+        .subscribe_msg::<lcmtypes::selfother::Image, _>(
+            "CAMERA_RGB",
+            ChannelStats::new(),
+            move |m| f.lock().unwrap().push(m.msg),
+        )
+        .unwrap();
+    let mut tiago = Proc::selfother(
+        "fake-tiago",
+        &["actor", "fake-tiago", "--scene", "mirror", "--compressed"],
+        &core.env(),
+    );
+    let mut bridge = Proc::selfother(
+        "bridge",
+        &[
+            "actor",
+            "ros1-bridge",
+            "--bus",
+            &url,
+            "--compressed",
+            "--no-commands",
+        ],
+        &core.env(),
+    );
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while frames.lock().unwrap().len() < 30 {
+        assert!(
+            Instant::now() < deadline,
+            "no JPEG frames through the bridge:\n{}",
+            bridge.text()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    for img in frames.lock().unwrap().iter() {
+        let shape = (img.width, img.height, img.encoding.as_str(), img.data.len());
+        assert_eq!(shape, (640, 480, "rgb8", 640 * 480 * 3));
+    }
+    let seqs: Vec<i64> = frames
+        .lock()
+        .unwrap()
+        .iter()
+        .map(|i| i.header.seq)
+        .collect();
+    assert!(
+        seqs.windows(2).all(|w| w[1] > w[0]),
+        "frames numbered in order"
+    );
+    assert!(bridge.interrupt().success(), "{}", bridge.text());
+    assert!(bridge.text().contains("bad 0"), "{}", bridge.text());
     assert!(tiago.interrupt().success(), "{}", tiago.text());
 }

@@ -30,9 +30,18 @@ pub fn ros_env(port: u16) -> Vec<(String, String)> {
         ("ROS_MASTER_URI".into(), format!("http://127.0.0.1:{port}")),
         ("ROS_IP".into(), "127.0.0.1".into()),
         ("ROS_HOSTNAME".into(), "127.0.0.1".into()),
-        ("ROS_HOME".into(), std::env::temp_dir().join(format!("selfother-ros-{port}")).display().to_string()),
+        (
+            "ROS_HOME".into(),
+            std::env::temp_dir()
+                .join(format!("selfother-ros-{port}"))
+                .display()
+                .to_string(),
+        ),
         // Debian's rospy, not another python3 on PATH.
-        ("PATH".into(), format!("/usr/bin:{}", std::env::var("PATH").unwrap_or_default())),
+        (
+            "PATH".into(),
+            format!("/usr/bin:{}", std::env::var("PATH").unwrap_or_default()),
+        ),
     ]
 }
 
@@ -108,6 +117,23 @@ impl Proc {
         }
     }
 
+    /// SIGKILL to it and every descendant, also those in groups of their own (roslaunch
+    /// starts rosmaster in a new session).
+    fn kill_tree(&self) {
+        let mut doomed = vec![self.child.id()];
+        let mut i = 0;
+        while i < doomed.len() {
+            doomed.extend(children(doomed[i]));
+            i += 1;
+        }
+        for pid in doomed {
+            // SAFETY: kill(2) on our child and the processes it started.
+            unsafe {
+                libc::kill(pid as libc::pid_t, libc::SIGKILL);
+            }
+        }
+    }
+
     /// Whether it is still running.
     pub fn running(&mut self) -> bool {
         if self.done.is_none() {
@@ -139,16 +165,16 @@ impl Proc {
             std::thread::sleep(Duration::from_millis(20));
         }
         if self.running() {
-            self.group_signal(libc::SIGKILL);
+            self.kill_tree();
         }
         self.child.wait().unwrap()
     }
 
-    /// SIGKILL to its group, at once.
+    /// SIGKILL to it and everything it started, at once.
     pub fn kill(&mut self) {
-        self.group_signal(libc::SIGKILL);
-        let _ = self.child.wait();
-        self.done = self.child.try_wait().ok().flatten();
+        self.kill_tree();
+        let status = self.child.wait().ok();
+        self.done = status;
     }
 }
 
@@ -160,10 +186,31 @@ impl Drop for Proc {
             while self.running() && Instant::now() < deadline {
                 std::thread::sleep(Duration::from_millis(20));
             }
-            self.group_signal(libc::SIGKILL);
+            self.kill_tree();
             let _ = self.child.wait();
         }
     }
+}
+
+/// The processes whose parent is `pid` (from /proc).
+fn children(pid: u32) -> Vec<u32> {
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    dir.filter_map(|e| {
+        let child: u32 = e.ok()?.file_name().to_str()?.parse().ok()?;
+        let stat = std::fs::read_to_string(format!("/proc/{child}/stat")).ok()?;
+        // pid (comm) state ppid …: comm may hold spaces, so read after the last ')'.
+        let ppid: u32 = stat
+            .rsplit_once(')')?
+            .1
+            .split_whitespace()
+            .nth(1)?
+            .parse()
+            .ok()?;
+        (ppid == pid).then_some(child)
+    })
+    .collect()
 }
 
 /// A roscore of the test's own on 127.0.0.1:`port`; stopped when dropped.

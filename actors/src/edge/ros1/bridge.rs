@@ -199,6 +199,9 @@ struct Bridge {
     stop: Arc<AtomicBool>,
     report: BridgeReport,
     latest: Option<Latest>,
+    /// The last `JOINT_STATE` made (velocities for messages without them).
+    last_joint_state: Option<lcmtypes::selfother::JointState>,
+    clock: Clock,
     joint_seq: i64,
     frame_seq: i64,
     deadman: Deadman,
@@ -230,19 +233,52 @@ enum CameraMsg {
 }
 
 impl Camera {
-    async fn next(&mut self, seq: i64, size: ImageSize) -> CameraMsg {
+    /// The next frame, numbered `seq`; `clock` stamps the unstamped ones (and says so).
+    async fn next(&mut self, seq: i64, size: ImageSize, clock: &mut Clock) -> CameraMsg {
         match self {
             Camera::Raw(s) => match s.next().await {
-                Some(Ok(m)) => CameraMsg::Frame(convert::image(NAME, &m, seq, size)),
+                Some(Ok(m)) => {
+                    let utime = clock.stamp(&m.header);
+                    CameraMsg::Frame(convert::image(NAME, &m, utime, seq, size))
+                }
                 Some(Err(e)) => subscriber_error(e),
                 None => CameraMsg::Closed,
             },
             Camera::Compressed(s) => match s.next().await {
-                Some(Ok(m)) => CameraMsg::Frame(convert::compressed(NAME, &m, seq, size)),
+                Some(Ok(m)) => {
+                    let utime = clock.stamp(&m.header);
+                    CameraMsg::Frame(convert::compressed(NAME, &m, utime, seq, size))
+                }
                 Some(Err(e)) => subscriber_error(e),
                 None => CameraMsg::Closed,
             },
         }
+    }
+}
+
+/// Stamps for messages whose publisher left `header.stamp` at zero: the wall clock when they
+/// came (a rosbag of such a robot then replays differently; the count says it happened).
+#[derive(Debug, Default)]
+struct Clock {
+    unstamped: u64,
+}
+
+impl Clock {
+    fn stamp(&mut self, h: &super::msgs::std_msgs::Header) -> i64 {
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_micros() as i64);
+        let (utime, unstamped) = convert::stamp_or(h, now);
+        if unstamped {
+            self.unstamped += 1;
+            if self.unstamped.is_power_of_two() {
+                tracing::warn!(
+                    "{} messages came with a zero header.stamp; stamped with the bridge's clock",
+                    self.unstamped
+                );
+            }
+        }
+        utime
     }
 }
 
@@ -277,6 +313,8 @@ impl Bridge {
             stop,
             report: BridgeReport::default(),
             latest: None,
+            last_joint_state: None,
+            clock: Clock::default(),
             joint_seq: 0,
             frame_seq: 0,
             deadman,
@@ -420,7 +458,7 @@ impl Bridge {
                     },
                     None => return SessionEnd::Reconnect("the /joint_states subscription closed".into()),
                 },
-                m = camera.next(seq, size) => match m {
+                m = camera.next(seq, size, &mut self.clock) => match m {
                     CameraMsg::Frame(frame) => self.on_frame(frame),
                     CameraMsg::Lagged(k) => self.report.lagged += k,
                     CameraMsg::Error(e) => self.bad_frame(&e),
@@ -499,7 +537,9 @@ impl Bridge {
         arm: Option<&Publisher<trajectory_msgs::JointTrajectory>>,
     ) {
         self.stats.received(tiago::ros::JOINT_STATES);
-        let msg = match convert::joint_state(NAME, js, self.joint_seq) {
+        let utime = self.clock.stamp(&js.header);
+        let previous = self.last_joint_state.as_ref();
+        let msg = match convert::joint_state(NAME, js, utime, self.joint_seq, previous) {
             Ok(m) => m,
             Err(e) => return self.bad("dropped a /joint_states", &e),
         };
@@ -513,6 +553,7 @@ impl Bridge {
             received: Instant::now(),
         });
         self.publish(JOINT_STATE, &msg);
+        self.last_joint_state = Some(msg);
         if let Some(pose) = self.config.start_pose.filter(|_| !self.start_pose_done) {
             self.start_pose_done = true;
             self.move_to_start(q, pose, arm).await;

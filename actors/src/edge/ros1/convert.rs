@@ -71,25 +71,41 @@ pub fn duration_us(d: &RosDuration) -> i64 {
     i64::from(d.sec) * 1_000_000 + i64::from(d.nsec) / 1_000
 }
 
-fn header(source: &str, h: &std_msgs::Header, seq: i64) -> Header {
+/// The stamp a message gets: its ROS header stamp, or — for a publisher that leaves it at
+/// zero — `received`, the bridge's clock when it came (then `true`).
+pub fn stamp_or(h: &std_msgs::Header, received: i64) -> (i64, bool) {
+    match utime(&h.stamp) {
+        0 => (received, true),
+        t => (t, false),
+    }
+}
+
+fn header(source: &str, utime: i64, seq: i64) -> Header {
     Header {
-        utime: utime(&h.stamp),
+        utime,
         seq,
         source: source.to_owned(),
     }
 }
 
-/// `/joint_states` (every joint of the robot, any order) as a `JOINT_STATE` of the seven arm
-/// joints, picked by name. An empty effort array is allowed (zeros); missing positions or
-/// velocities, or non-finite ones, are not.
+/// `/joint_states` (every joint of the robot, any order) stamped `utime`, as a `JOINT_STATE`
+/// of the seven arm joints, picked by name. Empty velocity and effort arrays are allowed (ROS
+/// makes every array optional): velocities then come from the positions' change since
+/// `previous` (the last `JOINT_STATE` made), 0 without one. Missing positions, arrays shorter
+/// than the names, or non-finite values are errors.
 pub fn joint_state(
     source: &str,
     js: &sensor_msgs::JointState,
+    utime: i64,
     seq: i64,
+    previous: Option<&JointState>,
 ) -> Result<JointState, FrameError> {
     let mut position = Vec::with_capacity(7);
     let mut velocity = Vec::with_capacity(7);
-    for joint in &ARM {
+    let dt = previous
+        .map(|p| (utime - p.header.utime) as f64 * 1e-6)
+        .filter(|dt| *dt > 0.0);
+    for (i, joint) in ARM.iter().enumerate() {
         let k = js
             .name
             .iter()
@@ -103,10 +119,12 @@ pub fn joint_state(
                 names: js.name.len(),
             })
         };
-        let (p, v) = (
-            get(&js.position, "position")?,
-            get(&js.velocity, "velocity")?,
-        );
+        let p = get(&js.position, "position")?;
+        let v = match (js.velocity.is_empty(), previous.zip(dt)) {
+            (false, _) => get(&js.velocity, "velocity")?,
+            (true, Some((prev, dt))) => (p - prev.position[i]) / dt,
+            (true, None) => 0.0,
+        };
         if !(p.is_finite() && v.is_finite()) {
             return Err(FrameError::NonFinite {
                 joint: joint.name,
@@ -118,7 +136,7 @@ pub fn joint_state(
         velocity.push(v);
     }
     Ok(JointState {
-        header: header(source, &js.header, seq),
+        header: header(source, utime, seq),
         num_joints: 7,
         name: ARM.iter().map(|j| j.name.to_owned()).collect(),
         position,
@@ -159,6 +177,7 @@ impl ImageSize {
 pub fn image(
     source: &str,
     img: &sensor_msgs::Image,
+    utime: i64,
     seq: i64,
     size: ImageSize,
 ) -> Result<Image, FrameError> {
@@ -192,7 +211,7 @@ pub fn image(
             .collect()
     };
     Ok(packed(
-        header(source, &img.header, seq),
+        header(source, utime, seq),
         img.width,
         img.height,
         &img.encoding,
@@ -217,6 +236,7 @@ fn packed(header: Header, width: u32, height: u32, encoding: &str, data: Vec<u8>
 pub fn compressed(
     source: &str,
     img: &sensor_msgs::CompressedImage,
+    utime: i64,
     seq: i64,
     size: ImageSize,
 ) -> Result<Image, FrameError> {
@@ -242,7 +262,7 @@ pub fn compressed(
         .decode_into(&mut data)
         .map_err(|e| FrameError::Jpeg(format!("{e:?}")))?;
     Ok(packed(
-        header(source, &img.header, seq),
+        header(source, utime, seq),
         w as u32,
         h as u32,
         "rgb8",
@@ -364,7 +384,9 @@ mod tests {
         js.name.reverse();
         js.position.reverse();
         js.velocity.reverse();
-        let out = joint_state("b", &js, 7).unwrap();
+        let (utime, unstamped) = stamp_or(&js.header, 99);
+        assert_eq!((utime, unstamped), (12_345_678, false));
+        let out = joint_state("b", &js, utime, 7, None).unwrap();
         assert_eq!(out.header.utime, 12_345_678);
         assert_eq!(out.header.seq, 7);
         assert_eq!(out.name[0], "arm_1_joint");
@@ -418,29 +440,29 @@ mod tests {
             width: 4,
             height: 3,
         };
-        let out = image("b", &ros_image(4, 3, 12, "bgr8"), 0, small).unwrap();
+        let out = image("b", &ros_image(4, 3, 12, "bgr8"), 1, 0, small).unwrap();
         assert_eq!((out.width, out.row_stride, out.size), (4, 12, 36));
         assert_eq!(out.encoding, "bgr8");
         let padded = ros_image(4, 3, 16, "rgb8");
-        let out = image("b", &padded, 0, small).unwrap();
+        let out = image("b", &padded, 1, 0, small).unwrap();
         assert_eq!(out.data.len(), 36);
         assert_eq!(&out.data[12..24], &padded.data[16..28], "second row");
         assert_eq!(
-            image("b", &ros_image(4, 3, 12, "mono16"), 0, small),
+            image("b", &ros_image(4, 3, 12, "mono16"), 1, 0, small),
             Err(FrameError::Encoding("mono16".into()))
         );
         assert!(matches!(
-            image("b", &ros_image(5, 3, 15, "rgb8"), 0, small),
+            image("b", &ros_image(5, 3, 15, "rgb8"), 1, 0, small),
             Err(FrameError::Size { width: 5, .. })
         ));
         assert!(matches!(
-            image("b", &ros_image(4, 3, 8, "rgb8"), 0, small),
+            image("b", &ros_image(4, 3, 8, "rgb8"), 1, 0, small),
             Err(FrameError::Step { step: 8, .. })
         ));
         let mut short = ros_image(4, 3, 12, "rgb8");
         short.data.truncate(20);
         assert_eq!(
-            image("b", &short, 0, small),
+            image("b", &short, 1, 0, small),
             Err(FrameError::Data { got: 20, need: 36 })
         );
     }
@@ -464,7 +486,7 @@ mod tests {
             format: "rgb8; jpeg compressed bgr8".into(),
             data: jpeg,
         };
-        let out = compressed("b", &msg, 3, size).unwrap();
+        let out = compressed("b", &msg, 1, 3, size).unwrap();
         assert_eq!(
             (out.width, out.height, out.encoding.as_str()),
             (64, 48, "rgb8")
@@ -478,19 +500,19 @@ mod tests {
             .unwrap();
         assert!(err < 40, "JPEG at quality 95 stays close: {err}");
         assert!(matches!(
-            compressed("b", &msg, 3, ImageSize::TIAGO),
+            compressed("b", &msg, 1, 3, ImageSize::TIAGO),
             Err(FrameError::Size { .. } | FrameError::Jpeg(_))
         ));
         msg.data.truncate(100);
         assert!(matches!(
-            compressed("b", &msg, 3, size),
+            compressed("b", &msg, 1, 3, size),
             Err(FrameError::Jpeg(_))
         ));
         msg.data = vec![0xff; 1000];
-        assert!(compressed("b", &msg, 3, size).is_err());
+        assert!(compressed("b", &msg, 1, 3, size).is_err());
         msg.format = "png".into();
         assert_eq!(
-            compressed("b", &msg, 3, size),
+            compressed("b", &msg, 1, 3, size),
             Err(FrameError::Format("png".into()))
         );
     }

@@ -283,10 +283,10 @@ pub fn run(
             if ros.watchdog.state() == MasterState::Forgotten {
                 tracing::warn!("the ROS master restarted and forgot this node; registering again");
                 drop(ros);
-                match runtime.block_on(Ros::connect(&config, &stop, tx.clone())) {
-                    Some(r) => ros = r,
-                    None => break,
-                }
+                let Some(again) = runtime.block_on(Ros::connect(&config, &stop, tx.clone())) else {
+                    return Ok(report);
+                };
+                ros = again;
                 report.reconnects += 1;
             }
         }
@@ -304,6 +304,9 @@ pub fn run(
         due = sim.step();
         report.physics_ticks += 1;
     }
+    drop(ros);
+    // roslibrust unregisters from the master in tasks of its own: give them a moment.
+    runtime.block_on(async { tokio::time::sleep(Duration::from_millis(300)).await });
     Ok(report)
 }
 
