@@ -362,8 +362,8 @@ fn rostopic(core: &Roscore, args: &[&str], timeout_s: u64) -> String {
 /// The average rate `rostopic hz` printed last.
 fn rate(hz: &str) -> f64 {
     hz.lines()
-        .filter_map(|l| l.trim().strip_prefix("average rate: "))
-        .last()
+        .rev()
+        .find_map(|l| l.trim().strip_prefix("average rate: "))
         .and_then(|r| r.trim().parse().ok())
         .unwrap_or_else(|| panic!("no rate in:\n{hz}"))
 }

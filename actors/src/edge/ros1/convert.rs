@@ -399,13 +399,13 @@ mod tests {
         let mut js = robot_joint_state();
         js.name.retain(|n| n != "arm_4_joint");
         assert_eq!(
-            joint_state("b", &js, 0),
+            joint_state("b", &js, 1, 0, None),
             Err(FrameError::MissingJoint("arm_4_joint"))
         );
         let mut js = robot_joint_state();
-        js.velocity.clear();
+        js.velocity.truncate(3);
         assert!(matches!(
-            joint_state("b", &js, 0),
+            joint_state("b", &js, 1, 0, None),
             Err(FrameError::ShortArray {
                 what: "velocity",
                 ..
@@ -414,12 +414,29 @@ mod tests {
         let mut js = robot_joint_state();
         js.position[2] = f64::NAN;
         assert!(matches!(
-            joint_state("b", &js, 0),
+            joint_state("b", &js, 1, 0, None),
             Err(FrameError::NonFinite {
                 joint: "arm_3_joint",
                 ..
             })
         ));
+    }
+
+    #[test]
+    fn missing_velocities_and_stamps_are_filled_in() {
+        let mut js = robot_joint_state();
+        js.velocity.clear();
+        js.header.stamp = Time { secs: 0, nsecs: 0 };
+        assert_eq!(stamp_or(&js.header, 5_000_000), (5_000_000, true));
+        let first = joint_state("b", &js, 5_000_000, 0, None).unwrap();
+        assert_eq!(first.velocity, [0.0; 7], "no previous state: at rest");
+        for p in js.position.iter_mut() {
+            *p += 0.01;
+        }
+        let next = joint_state("b", &js, 5_020_000, 1, Some(&first)).unwrap();
+        for v in &next.velocity {
+            assert!((v - 0.5).abs() < 1e-9, "0.01 rad in 20 ms: {v}");
+        }
     }
 
     fn ros_image(width: u32, height: u32, step: u32, encoding: &str) -> sensor_msgs::Image {
