@@ -6,6 +6,19 @@
 use super::record::DEFAULT_BUS;
 use super::sim::SceneArgs;
 
+/// What roslaunch and users append to a ROS node's command line.
+#[derive(clap::Args)]
+pub struct RosArgs {
+    /// ROS arguments: `__name:=NAME`, `__ns:=NS`, `__log:=FILE`, `__ip:=IP`, `from:=to`
+    /// remappings.
+    #[arg(
+        value_name = "ROS_ARGS",
+        trailing_var_arg = true,
+        allow_hyphen_values = true
+    )]
+    ros_args: Vec<String>,
+}
+
 #[derive(clap::Args)]
 pub struct BridgeArgs {
     /// The bus the actors are on.
@@ -59,13 +72,8 @@ pub struct BridgeArgs {
     /// ACTOR_STATUS period, ms.
     #[arg(long, default_value_t = 1000)]
     heartbeat_ms: u64,
-    /// ROS arguments: `__name:=NAME`, `__ns:=NS`, `__log:=FILE`, `from:=to` remappings.
-    #[arg(
-        value_name = "ROS_ARGS",
-        trailing_var_arg = true,
-        allow_hyphen_values = true
-    )]
-    ros_args: Vec<String>,
+    #[command(flatten)]
+    ros: RosArgs,
 }
 
 #[derive(clap::Args)]
@@ -87,13 +95,8 @@ pub struct FakeTiagoArgs {
     /// ACTOR_STATUS period, ms.
     #[arg(long, default_value_t = 1000)]
     heartbeat_ms: u64,
-    /// ROS arguments: `__name:=NAME`, `__ns:=NS`, `__log:=FILE`, `from:=to` remappings.
-    #[arg(
-        value_name = "ROS_ARGS",
-        trailing_var_arg = true,
-        allow_hyphen_values = true
-    )]
-    ros_args: Vec<String>,
+    #[command(flatten)]
+    ros: RosArgs,
 }
 
 #[cfg(not(feature = "ros1"))]
@@ -147,7 +150,7 @@ mod with_ros {
     }
 
     pub fn run_bridge(a: BridgeArgs) -> anyhow::Result<()> {
-        let names = names("ros1_bridge", &a.ros_args)?;
+        let names = names("ros1_bridge", &a.ros.ros_args)?;
         if !(a.max_velocity.is_finite() && a.max_velocity > 0.0) {
             anyhow::bail!("--max-velocity must be positive, not {}", a.max_velocity);
         }
@@ -194,7 +197,7 @@ mod with_ros {
     }
 
     pub fn run_fake_tiago(a: FakeTiagoArgs) -> anyhow::Result<()> {
-        let names = names("fake_tiago", &a.ros_args)?;
+        let names = names("fake_tiago", &a.ros.ros_args)?;
         let config = FakeTiagoConfig {
             names,
             scene: a.scene.load()?,

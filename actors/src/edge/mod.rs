@@ -10,7 +10,8 @@
 //! arm's seven velocities and checks it (joint names, NaN, age, velocity caps, soft position
 //! limits); [`deadman`] stops the arm when valid commands stop; [`status`] is the edge's
 //! `ACTOR_STATUS`; [`trajectory`] is what TIAGo's position trajectory controller does with the
-//! bridge's commands (the fake TIAGo runs it).
+//! bridge's commands (the fake TIAGo runs it); [`verdict`] watches for the verdict an edge
+//! stops after.
 
 pub mod command;
 pub mod deadman;
@@ -19,3 +20,4 @@ pub mod ros1;
 pub mod sim;
 pub mod status;
 pub mod trajectory;
+pub mod verdict;

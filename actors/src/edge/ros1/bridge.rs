@@ -161,12 +161,7 @@ pub fn run(
     config: BridgeConfig,
     stop: Arc<AtomicBool>,
 ) -> Result<BridgeReport, BridgeError> {
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .thread_name("ros1")
-        .enable_all()
-        .build()
-        .map_err(BridgeError::Runtime)?;
+    let runtime = super::runtime().map_err(BridgeError::Runtime)?;
     let stats = ChannelStats::new();
     let (tx, commands) = mpsc::unbounded_channel();
     let _sub =

@@ -9,12 +9,12 @@
 //! With a bus it also publishes its `ACTOR_STATUS` there and can stop a while after the first
 //! verdict on `SELF_EVIDENCE` (what a launch file needs to end a trial).
 
-use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
-use bus::{Bus, BusError, BusExt, ChannelStats, Subscription};
-use lcmtypes::selfother::{Header, SelfEvidence};
+use bus::{Bus, BusError, BusExt, ChannelStats};
+use lcmtypes::selfother::Header;
 use roslibrust::ros1::{NodeHandle, Publisher};
 use sim::image::Encoding;
 use sim::robot::{JointReading, JOINT_NAMES as SIM_JOINTS};
@@ -25,10 +25,11 @@ use super::convert::{self, stamp};
 use super::master::{self, MasterState, Watchdog};
 use super::msgs::{sensor_msgs, std_msgs, trajectory_msgs};
 use super::names::RosNames;
-use crate::channels::{ACTOR_STATUS, SELF_EVIDENCE};
+use crate::channels::ACTOR_STATUS;
 use crate::edge::sim::{ClockMode, Pacer};
 use crate::edge::status::{actor_status, EdgeReport};
 use crate::edge::trajectory::Trajectory;
+use crate::edge::verdict::FirstVerdict;
 
 /// `ACTOR_STATUS.actor`.
 pub const NAME: &str = "fake-tiago";
@@ -180,27 +181,10 @@ pub fn run(
 ) -> Result<FakeTiagoReport, FakeTiagoError> {
     config.scene.camera.encoding = Encoding::Bgr8;
     let mut sim = Sim::new(config.scene.clone())?;
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .thread_name("ros1")
-        .enable_all()
-        .build()
-        .map_err(FakeTiagoError::Runtime)?;
-    let verdict = Arc::new(AtomicI64::new(i64::MAX));
+    let runtime = super::runtime().map_err(FakeTiagoError::Runtime)?;
     let stats = ChannelStats::new();
-    let _verdict: Option<Subscription> = match (&bus, config.stop_after_verdict) {
-        (Some(bus), Some(_)) => {
-            let verdict = Arc::clone(&verdict);
-            Some(bus.subscribe_msg::<SelfEvidence, _>(
-                SELF_EVIDENCE,
-                Arc::clone(&stats),
-                move |m| {
-                    if m.msg.verdict != SelfEvidence::VERDICT_UNDECIDED {
-                        verdict.fetch_min(m.msg.header.utime, Ordering::Relaxed);
-                    }
-                },
-            )?)
-        }
+    let verdict = match (&bus, config.stop_after_verdict) {
+        (Some(bus), Some(_)) => Some(FirstVerdict::watch(&**bus, Arc::clone(&stats))?),
         _ => None,
     };
     let (tx, commands) = mpsc::channel();
@@ -220,6 +204,8 @@ pub fn run(
     let mut report = FakeTiagoReport::default();
     let mut controller = Trajectory::hold(0, sim.robot().configuration().arm);
     let mut pacer = Pacer::new(ClockMode::REAL_TIME);
+    // Sim time 0 is now, on the wall clock and for the pacer.
+    pacer.wait_until(0.0);
     let dt_us = (1e6 / sim.config().rates.physics_hz) as i64;
     let end = config.duration_s.unwrap_or(f64::INFINITY);
     let started = Instant::now();
@@ -290,19 +276,20 @@ pub fn run(
                 report.reconnects += 1;
             }
         }
-        let at = verdict.load(Ordering::Relaxed);
-        let tail = config.stop_after_verdict.unwrap_or(0.0).max(0.0);
-        let decided = at != i64::MAX && sim.utime() >= at - epoch + (tail * 1e6) as i64;
+        let tail = config.stop_after_verdict.unwrap_or(0.0);
+        let decided = verdict.as_ref().is_some_and(|v| v.long_ago(now, tail));
         if stop.load(Ordering::Relaxed) || sim.time() >= end || decided {
             break;
         }
+        // Step, then wait until the new time is due: what is published is never stamped
+        // ahead of the wall clock.
+        due = sim.step();
+        report.physics_ticks += 1;
         let late = started.elapsed().as_secs_f64() - sim.time();
         if late > 1.0 / sim.config().rates.physics_hz {
             report.late_ticks += 1;
         }
         pacer.wait_until(sim.time());
-        due = sim.step();
-        report.physics_ticks += 1;
     }
     drop(ros);
     // roslibrust unregisters from the master in tasks of its own: give them a moment.

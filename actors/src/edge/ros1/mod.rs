@@ -10,3 +10,13 @@ pub mod fake_tiago;
 pub mod master;
 pub mod msgs;
 pub mod names;
+
+/// The tokio runtime roslibrust runs on: two workers of its own, apart from the actors' actix
+/// threads and the bus's delivery threads.
+fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .thread_name("ros1")
+        .enable_all()
+        .build()
+}

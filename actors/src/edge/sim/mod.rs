@@ -21,13 +21,13 @@
 
 pub mod clock;
 
-use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::Instant;
 
 use bus::{Bus, BusError, BusExt, ChannelStats};
-use lcmtypes::selfother::{ActorStatus, Header, JointVelocityCmd, SelfEvidence};
+use lcmtypes::selfother::{ActorStatus, Header, JointVelocityCmd};
 use lcmtypes::{peek_fingerprint, peek_header, type_by_fingerprint};
 use sim::robot::CommandOutcome;
 use sim::scene::SceneError;
@@ -38,10 +38,9 @@ pub use clock::{ClockMode, Pacer};
 use super::command::{self, ArmLimits};
 use super::deadman::Deadman;
 use super::status::{actor_status, EdgeReport};
+use super::verdict::FirstVerdict;
 
-use crate::channels::{
-    ACTOR_STATUS, ARM_VELOCITY_CMD, CAMERA_RGB, JOINT_STATE, SELF_EVIDENCE, SIM_TRUTH,
-};
+use crate::channels::{ACTOR_STATUS, ARM_VELOCITY_CMD, CAMERA_RGB, JOINT_STATE, SIM_TRUTH};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -142,8 +141,8 @@ struct Node<'a> {
     commands: Receiver<JointVelocityCmd>,
     /// `header.seq` of each message on the barrier channel.
     answers: Receiver<i64>,
-    /// utime of the first verdict on `SELF_EVIDENCE` (`i64::MAX`: none yet).
-    verdict: Arc<AtomicI64>,
+    /// The first verdict on `SELF_EVIDENCE`, watched with `stop_after_verdict`.
+    verdict: Option<FirstVerdict>,
     stats: Arc<ChannelStats>,
     report: SimNodeReport,
     control_tick: i64,
@@ -183,22 +182,10 @@ pub fn run(
         }
         _ => None,
     };
-    let verdict = Arc::new(AtomicI64::new(i64::MAX));
-    let _verdict = match config.stop_after_verdict {
-        Some(_) => {
-            let verdict = Arc::clone(&verdict);
-            Some(bus.subscribe_msg::<SelfEvidence, _>(
-                SELF_EVIDENCE,
-                Arc::clone(&stats),
-                move |m| {
-                    if m.msg.verdict != SelfEvidence::VERDICT_UNDECIDED {
-                        verdict.fetch_min(m.msg.header.utime, Ordering::Relaxed);
-                    }
-                },
-            )?)
-        }
-        None => None,
-    };
+    let verdict = config
+        .stop_after_verdict
+        .map(|_| FirstVerdict::watch(bus, Arc::clone(&stats)))
+        .transpose()?;
     wait_for_actors(bus, &config.start_after, config.start_timeout, stop)?;
     let mut node = Node {
         bus,
@@ -302,11 +289,10 @@ impl Node<'_> {
 
     /// Whether the verdict came long enough ago.
     fn verdict_done(&self) -> bool {
-        let Some(tail) = self.config.stop_after_verdict else {
-            return false;
-        };
-        let at = self.verdict.load(Ordering::Relaxed);
-        at != i64::MAX && self.sim.utime() >= at.saturating_add((tail.max(0.0) * 1e6) as i64)
+        match (&self.verdict, self.config.stop_after_verdict) {
+            (Some(v), Some(tail)) => v.long_ago(self.sim.utime(), tail),
+            _ => false,
+        }
     }
 
     /// Lock-step with a barrier: waits until the pipeline has answered the frame just
