@@ -83,10 +83,10 @@ fn met_text(m: Option<bool>) -> &'static str {
 /// The rows as an aligned text table.
 pub fn table(rows: &[Row]) -> String {
     let header = ["metric", "payload", "Rust", "C", "Rust/C", "goal", "met?"];
-    let cells: Vec<[String; 7]> = rows
+    let cells: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
-            [
+            vec![
                 r.metric.clone(),
                 r.payload.clone(),
                 value(r.rust, r.decimals),
@@ -97,23 +97,32 @@ pub fn table(rows: &[Row]) -> String {
             ]
         })
         .collect();
-    let mut width = header.map(|h| h.chars().count());
-    for row in &cells {
-        for (w, c) in width.iter_mut().zip(row) {
-            *w = (*w).max(c.chars().count());
+    // Text columns left-aligned, numbers right-aligned.
+    aligned(&header, &cells, |i| matches!(i, 0 | 1 | 5 | 6))
+}
+
+/// Any table as aligned text: the header, a rule of dashes, the rows; the columns for which
+/// `left` is true are left-aligned, the others right-aligned (numbers).
+pub fn aligned(header: &[&str], rows: &[Vec<String>], left: impl Fn(usize) -> bool) -> String {
+    let mut width: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
+    for row in rows {
+        for (i, c) in row.iter().enumerate() {
+            match width.get_mut(i) {
+                Some(w) => *w = (*w).max(c.chars().count()),
+                None => width.push(c.chars().count()),
+            }
         }
     }
     let mut out = String::new();
     let mut line = |cols: &[String]| {
         let mut s = String::new();
-        for (i, (c, w)) in cols.iter().zip(width).enumerate() {
-            let pad = w - c.chars().count();
-            // Text columns left-aligned, numbers right-aligned.
-            if matches!(i, 0 | 1 | 5 | 6) {
+        for (i, (c, &w)) in cols.iter().zip(&width).enumerate() {
+            let pad = " ".repeat(w - c.chars().count());
+            if left(i) {
                 s.push_str(c);
-                s.push_str(&" ".repeat(pad));
+                s.push_str(&pad);
             } else {
-                s.push_str(&" ".repeat(pad));
+                s.push_str(&pad);
                 s.push_str(c);
             }
             s.push_str("  ");
@@ -121,9 +130,9 @@ pub fn table(rows: &[Row]) -> String {
         out.push_str(s.trim_end());
         out.push('\n');
     };
-    line(&header.map(str::to_owned));
-    line(&width.map(|w| "-".repeat(w)));
-    for row in &cells {
+    line(&header.iter().map(|h| h.to_string()).collect::<Vec<_>>());
+    line(&width.iter().map(|&w| "-".repeat(w)).collect::<Vec<_>>());
+    for row in rows {
         line(row);
     }
     out

@@ -2,7 +2,7 @@
 
 /// The `q`-quantile (0 < q ≤ 1) of `samples` by the nearest-rank method: the smallest sample
 /// with at least a fraction `q` of all samples at or below it. `None` when there are none.
-pub fn quantile(samples: &[u64], q: f64) -> Option<u64> {
+pub fn quantile<T: Ord + Copy>(samples: &[T], q: f64) -> Option<T> {
     if samples.is_empty() {
         return None;
     }
@@ -38,7 +38,8 @@ mod tests {
         assert_eq!(quantile(&s, 0.99), Some(99));
         assert_eq!(quantile(&s, 1.0), Some(100));
         assert_eq!(quantile(&[7], 0.99), Some(7));
-        assert_eq!(quantile(&[], 0.5), None);
+        assert_eq!(quantile::<u64>(&[], 0.5), None);
+        assert_eq!(quantile(&[-5i64, 3, -1], 0.5), Some(-1));
         assert_eq!(quantile(&[3, 1, 2], 0.5), Some(2));
     }
 
