@@ -11,7 +11,8 @@
 //!   robot "other";
 //! - a master that is down at start, then killed and restarted mid-run: the bridge says so,
 //!   keeps the bus side running, registers again and frames flow again;
-//! - the camera as JPEG (`--compressed` on both sides) arrives as 640x480 `rgb8` frames.
+//! - the camera as JPEG (`--compressed` on both sides) arrives as 640x480 `rgb8` frames;
+//! - a dry run sends nothing; the start pose comes first, slowly; Ctrl-C holds the arm.
 
 #![cfg(all(feature = "lcm", feature = "ros1"))]
 
@@ -199,13 +200,7 @@ fn a_stock_rospy_tiago_gets_only_safe_commands() {
         ],
         &env,
     );
-    let stub_py = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/ros1/tiago_stub.py");
-    let mut stub = Proc::spawn(
-        "stub",
-        "/usr/bin/python3",
-        &[stub_py, work.to_str().unwrap()],
-        &env,
-    );
+    let stub = stub(&core, &work);
     ear.until(
         Duration::from_secs(60),
         "a JOINT_STATE from the bridge",
@@ -255,15 +250,7 @@ fn a_stock_rospy_tiago_gets_only_safe_commands() {
     ear.until(Duration::from_secs(10), "the bridge's counters", |h| {
         h.bridge.is_some()
     });
-    std::fs::write(work.join("stop"), "").unwrap();
-    assert!(
-        stub.wait(Duration::from_secs(30)).success(),
-        "{}",
-        stub.text()
-    );
-    let received: Vec<Received> =
-        serde_json::from_str(&std::fs::read_to_string(work.join("commands.json")).unwrap())
-            .unwrap();
+    let received = stub_received(stub, &work);
 
     let arm: Vec<String> = ARM.iter().map(|j| j.name.to_owned()).collect();
     for r in &received {
@@ -345,6 +332,101 @@ fn a_stock_rospy_tiago_gets_only_safe_commands() {
         bridge.text()
     );
     drop(core);
+}
+
+/// Starts the stock rospy TIAGo in `work` against `core`.
+fn stub(core: &Roscore, work: &Path) -> Proc {
+    let stub_py = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/ros1/tiago_stub.py");
+    Proc::spawn(
+        "stub",
+        "/usr/bin/python3",
+        &[stub_py, work.to_str().unwrap()],
+        &core.env(),
+    )
+}
+
+/// Stops the stub and reads what it received.
+fn stub_received(mut stub: Proc, work: &Path) -> Vec<Received> {
+    std::fs::write(work.join("stop"), "").unwrap();
+    assert!(
+        stub.wait(Duration::from_secs(30)).success(),
+        "{}",
+        stub.text()
+    );
+    serde_json::from_str(&std::fs::read_to_string(work.join("commands.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn dry_run_start_pose_and_a_hold_on_ctrl_c() {
+    let work = dir("dry-run");
+    let core = Roscore::start(port());
+    let url = lcm_url(port());
+    let lcm = LcmBus::open(&url).unwrap();
+    let ear = Ear::new(&lcm);
+    let stub = stub(&core, &work);
+    let bridge_args = |extra: &[&'static str]| {
+        let mut a = vec!["actor", "ros1-bridge", "--bus", url.as_str()];
+        a.extend_from_slice(extra);
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let run = |args: &[String]| {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        Proc::selfother("bridge", &args, &core.env())
+    };
+    // A dry run computes and logs every trajectory, and sends none.
+    let mut dry = run(&bridge_args(&["--dry-run"]));
+    ear.until(Duration::from_secs(60), "joint states", |h| {
+        h.joint_states > 5
+    });
+    let t_dry = now_s();
+    command_for(&lcm, &ear, 1.0, [0.2; 7]);
+    assert!(dry.interrupt().success(), "{}", dry.text());
+    assert!(
+        dry.text().contains("dry run: command: positions"),
+        "{}",
+        dry.text()
+    );
+    let t_live = now_s();
+    // Live, with the slow move to the start pose first, then Ctrl-C while commanding.
+    let mut live = run(&bridge_args(&["--start-pose", "--start-speed", "0.5"]));
+    let seen = ear.with(|h| h.joint_states);
+    ear.until(Duration::from_secs(60), "joint states again", |h| {
+        h.joint_states > seen + 5
+    });
+    command_for(&lcm, &ear, 2.5, [0.2; 7]);
+    let stopping = std::thread::spawn(move || {
+        let ok = live.interrupt().success();
+        (ok, live.text())
+    });
+    command_for(&lcm, &ear, 0.3, [0.2; 7]);
+    let (ok, text) = stopping.join().unwrap();
+    assert!(ok, "{text}");
+    let received = stub_received(stub, &work);
+
+    assert!(
+        received.iter().all(|r| r.t >= t_live),
+        "the dry run sent nothing: {} trajectories before {t_live} (dry run from {t_dry})",
+        received.iter().filter(|r| r.t < t_live).count()
+    );
+    let first = received.first().expect("trajectories from the live bridge");
+    assert_eq!(
+        positions(first),
+        soft(tiago::wave::START),
+        "the start pose first"
+    );
+    assert!(
+        (first.points[0].time_from_start - 1.0).abs() < 1e-6,
+        "slowly: {}",
+        first.points[0].time_from_start
+    );
+    let moves = received[1..]
+        .iter()
+        .filter(|r| positions(r) != soft(Q))
+        .count();
+    assert!(moves > 10, "commands after the start pose: {moves}");
+    let last = received.last().unwrap();
+    assert_eq!(positions(last), soft(Q), "Ctrl-C holds the arm where it is");
+    assert!(text.contains("holding the arm"), "{text}");
 }
 
 /// `rostopic` (stock) ARGS against `core`, its output.
