@@ -45,6 +45,10 @@ pub struct BridgeArgs {
     /// Send no commands while the newest /joint_states is older than this, s.
     #[arg(long, default_value_t = 0.2)]
     state_timeout: f64,
+    /// The longest a frame waits for a /joint_states stamped at or after it, s, so that the
+    /// actors always get a frame's joint state before it (0: forward frames at once).
+    #[arg(long, default_value_t = 0.1)]
+    frame_hold: f64,
     /// Before the trial, move slowly to the wave's start pose (PAL's `wave` keypoint).
     #[arg(long)]
     start_pose: bool,
@@ -84,6 +88,10 @@ pub struct FakeTiagoArgs {
     /// Stop this many seconds after SELF_EVIDENCE on the bus carries a verdict.
     #[arg(long, value_name = "SECS")]
     stop_after_verdict: Option<f64>,
+    /// Seconds between advertising the topics and the first message, for the subscribers
+    /// waiting for them (the bridge, `rosbag record`) to connect.
+    #[arg(long, value_name = "SECS", default_value_t = 1.0)]
+    start_delay: f64,
     /// ACTOR_STATUS period, ms.
     #[arg(long, default_value_t = 1000)]
     heartbeat_ms: u64,
@@ -170,6 +178,13 @@ mod with_ros {
         config.deadman_us = seconds("deadman", a.deadman)?;
         config.state_timeout =
             Duration::from_micros(seconds("state-timeout", a.state_timeout)? as u64);
+        if !(a.frame_hold.is_finite() && a.frame_hold >= 0.0) {
+            anyhow::bail!(
+                "--frame-hold must be 0 or more seconds, not {}",
+                a.frame_hold
+            );
+        }
+        config.frame_hold = Duration::from_secs_f64(a.frame_hold);
         config.start_pose = a.start_pose.then_some(StartPose {
             target: tiago::wave::START,
             speed: a.start_speed,
@@ -195,7 +210,14 @@ mod with_ros {
 
     pub fn run_fake_tiago(a: FakeTiagoArgs) -> anyhow::Result<()> {
         let names = names("fake_tiago", &a.ros_args)?;
+        if !(a.start_delay.is_finite() && a.start_delay >= 0.0) {
+            anyhow::bail!(
+                "--start-delay must be 0 or more seconds, not {}",
+                a.start_delay
+            );
+        }
         let config = FakeTiagoConfig {
+            start_delay: Duration::from_secs_f64(a.start_delay),
             names,
             scene: a.scene.load()?,
             duration_s: a.duration,

@@ -11,6 +11,13 @@
 //!   stop (Ctrl-C) too. A dry run computes and logs every trajectory and sends none.
 //! - A master that is down at start or restarts: a clear message, retries with backoff, and
 //!   the node registers again; the LCM side keeps running and counts what it cannot pass on.
+//! - `JOINT_STATE` and `CAMERA_RGB` leave in stamp order, as the simulator publishes them: a
+//!   frame waits until a joint state stamped at or after it has gone out (at most
+//!   [`BridgeConfig::frame_hold`]). The two topics come over separate TCP connections, and a
+//!   joint state stamped 7–13 ms before a frame often arrives after it; the actors pair a
+//!   frame with the newest joint state stamped before it *that has arrived*, so without the
+//!   wait the pairing — and every result after it — would depend on arrival timing, and a
+//!   bag played back would not give what the live run gave (`tests/ros1_rosbag.rs`).
 //!
 //! The bridge is a clock source: it reads the wall clock (for staleness, the dead-man timer
 //! and the heartbeat), the actors read only the stamps it forwards.
@@ -36,6 +43,12 @@ use crate::edge::status::{actor_status, EdgeReport};
 
 /// `ACTOR_STATUS.actor` and `header.source`.
 pub const NAME: &str = "ros1-bridge";
+
+/// Camera messages roslibrust queues for the bridge (≈ 0.3 s at 30 Hz). With 2, a moment of
+/// CPU starvation on a loaded machine dropped frames (`lagged`) that `rosbag record` kept.
+pub const CAMERA_QUEUE: usize = 10;
+/// `/joint_states` messages queued (1 s at 50 Hz).
+pub const JOINT_STATES_QUEUE: usize = 50;
 
 /// Which camera topic to read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -77,6 +90,9 @@ pub struct BridgeConfig {
     pub state_timeout: Duration,
     pub start_pose: Option<StartPose>,
     pub heartbeat: Duration,
+    /// The longest a frame waits for a joint state stamped at or after it (then it goes
+    /// anyway, counted as `frames_unordered`).
+    pub frame_hold: Duration,
 }
 
 impl BridgeConfig {
@@ -98,6 +114,7 @@ impl BridgeConfig {
             state_timeout: Duration::from_millis(200),
             start_pose: None,
             heartbeat: Duration::from_secs(1),
+            frame_hold: Duration::from_millis(100),
         }
     }
 }
@@ -121,6 +138,9 @@ pub struct BridgeReport {
     pub bad_frames: u64,
     /// ROS messages the subscriber queues dropped because the bridge fell behind.
     pub lagged: u64,
+    /// Frames forwarded before any joint state stamped at or after them had come (waited
+    /// [`BridgeConfig::frame_hold`]): their pairing with a joint state depends on timing.
+    pub frames_unordered: u64,
     pub commands_received: u64,
     pub commands_sent: u64,
     /// Command values capped (velocity) or moved inside the soft limits (position).
@@ -137,12 +157,14 @@ impl std::fmt::Display for BridgeReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "joint states {} (bad {}), frames {} (bad {}), lagged {}; commands received {} \
-             sent {} rejected {} withheld {}, values clamped {}, holds {}, reconnects {}",
+            "joint states {} (bad {}), frames {} (bad {}, unordered {}), lagged {}; commands \
+             received {} sent {} rejected {} withheld {}, values clamped {}, holds {}, \
+             reconnects {}",
             self.joint_states,
             self.bad_joint_states,
             self.frames,
             self.bad_frames,
+            self.frames_unordered,
             self.lagged,
             self.commands_received,
             self.commands_sent,
@@ -186,6 +208,61 @@ struct Latest {
     received: Instant,
 }
 
+/// Frames waiting for the joint state stamped at or after them, in arrival order: what
+/// leaves after each joint state goes out keeps `JOINT_STATE` and `CAMERA_RGB` in stamp
+/// order on the bus. Pure (the caller passes the time), generic for tests.
+#[derive(Debug)]
+struct StampOrder<F> {
+    waiting: std::collections::VecDeque<(i64, Instant, F)>,
+    /// The newest joint state's stamp that went out.
+    newest_state: Option<i64>,
+    hold: Duration,
+}
+
+impl<F> StampOrder<F> {
+    /// More frames than this waiting means joint states have stopped: the oldest go.
+    const MAX_WAITING: usize = 30;
+
+    fn new(hold: Duration) -> Self {
+        Self {
+            waiting: Default::default(),
+            newest_state: None,
+            hold,
+        }
+    }
+
+    /// A joint state stamped `utime` went out.
+    fn joint_state(&mut self, utime: i64) {
+        self.newest_state = Some(self.newest_state.map_or(utime, |n| n.max(utime)));
+    }
+
+    fn frame(&mut self, utime: i64, now: Instant, frame: F) {
+        self.waiting.push_back((utime, now, frame));
+    }
+
+    /// The frames that may go now, oldest first, each with whether it waited out the hold
+    /// (no joint state stamped at or after it came).
+    fn due(&mut self, now: Instant) -> Vec<(F, bool)> {
+        let mut out = Vec::new();
+        while let Some(&(utime, since, _)) = self.waiting.front() {
+            let covered = self.newest_state.is_some_and(|n| n >= utime);
+            let waited_out =
+                now.duration_since(since) >= self.hold || self.waiting.len() > Self::MAX_WAITING;
+            if !(covered || waited_out) {
+                break;
+            }
+            let (_, _, f) = self.waiting.pop_front().expect("front exists");
+            out.push((f, !covered));
+        }
+        out
+    }
+
+    /// Every waiting frame (stopping).
+    fn flush(&mut self) -> Vec<(F, bool)> {
+        self.waiting.drain(..).map(|(_, _, f)| (f, true)).collect()
+    }
+}
+
 /// How a session with the master ended.
 enum SessionEnd {
     Stopped,
@@ -201,6 +278,7 @@ struct Bridge {
     latest: Option<Latest>,
     joint_seq: i64,
     frame_seq: i64,
+    order: StampOrder<lcmtypes::selfother::Image>,
     deadman: Deadman,
     /// The start pose is under way until then (commands withheld).
     starting_until: Option<Instant>,
@@ -270,6 +348,7 @@ impl Bridge {
         stop: Arc<AtomicBool>,
     ) -> Self {
         let deadman = Deadman::new(config.deadman_us);
+        let order = StampOrder::new(config.frame_hold);
         Self {
             bus,
             config,
@@ -279,6 +358,7 @@ impl Bridge {
             latest: None,
             joint_seq: 0,
             frame_seq: 0,
+            order,
             deadman,
             starting_until: None,
             start_pose_done: false,
@@ -373,10 +453,18 @@ impl Bridge {
             n.topic(&self.config.camera_topic),
             n.topic(&self.config.command_topic),
         );
-        let joints = nh.subscribe::<sensor_msgs::JointState>(&js_topic, 50).await;
+        let joints = nh
+            .subscribe::<sensor_msgs::JointState>(&js_topic, JOINT_STATES_QUEUE)
+            .await;
         let camera = match self.config.camera {
-            CameraTopic::Raw => nh.subscribe(&cam_topic, 2).await.map(Camera::Raw),
-            CameraTopic::Compressed => nh.subscribe(&cam_topic, 2).await.map(Camera::Compressed),
+            CameraTopic::Raw => nh
+                .subscribe(&cam_topic, CAMERA_QUEUE)
+                .await
+                .map(Camera::Raw),
+            CameraTopic::Compressed => nh
+                .subscribe(&cam_topic, CAMERA_QUEUE)
+                .await
+                .map(Camera::Compressed),
         };
         let arm = if self.config.commands && !self.config.dry_run {
             nh.advertise::<trajectory_msgs::JointTrajectory>(&cmd_topic, 10, false)
@@ -428,7 +516,11 @@ impl Bridge {
                 },
                 Some(cmd) = commands.recv() => self.on_command(&cmd, arm.as_ref()).await,
                 _ = tick.tick() => {
+                    self.release_frames();
                     if self.stopping() {
+                        for (img, _) in self.order.flush() {
+                            self.publish_frame(img, true);
+                        }
                         if self.deadman.armed() {
                             self.hold(arm.as_ref(), "stopping").await;
                         }
@@ -513,6 +605,8 @@ impl Bridge {
             received: Instant::now(),
         });
         self.publish(JOINT_STATE, &msg);
+        self.order.joint_state(msg.header.utime);
+        self.release_frames();
         if let Some(pose) = self.config.start_pose.filter(|_| !self.start_pose_done) {
             self.start_pose_done = true;
             self.move_to_start(q, pose, arm).await;
@@ -524,12 +618,37 @@ impl Bridge {
         match frame {
             Ok(img) => {
                 self.frame_seq += 1;
-                self.report.frames += 1;
-                self.last_input_utime = img.header.utime;
-                self.publish(CAMERA_RGB, &img);
+                self.order.frame(img.header.utime, Instant::now(), img);
+                self.release_frames();
             }
             Err(e) => self.bad_frame(&e),
         }
+    }
+
+    /// Publishes the frames whose joint states have gone out (or that waited long enough).
+    fn release_frames(&mut self) {
+        for (img, unordered) in self.order.due(Instant::now()) {
+            self.publish_frame(img, unordered);
+        }
+    }
+
+    fn publish_frame(&mut self, img: lcmtypes::selfother::Image, unordered: bool) {
+        self.report.frames += 1;
+        if unordered {
+            self.report.frames_unordered += 1;
+            let n = self.report.frames_unordered;
+            self.warn(
+                "forwarded a frame with no /joint_states stamped at or after it",
+                n,
+                &format!(
+                    "none came within {:?}: normal once where the joint states end; \
+                     for many frames, are /joint_states flowing and on the camera's clock?",
+                    self.config.frame_hold
+                ),
+            );
+        }
+        self.last_input_utime = img.header.utime;
+        self.publish(CAMERA_RGB, &img);
     }
 
     /// The slow move to the start pose: one trajectory, commands withheld until it is done.
@@ -685,9 +804,45 @@ impl Bridge {
 
 #[cfg(test)]
 mod tests {
+    use super::StampOrder;
+    use std::time::{Duration, Instant};
+
     #[test]
     fn lag_is_read_from_the_error_text() {
         assert_eq!(super::lagged("Lagged(12)"), Some(12));
         assert_eq!(super::lagged("Closed"), None);
+    }
+
+    #[test]
+    fn a_frame_waits_for_the_joint_state_stamped_at_or_after_it() {
+        let t0 = Instant::now();
+        let mut o = StampOrder::new(Duration::from_millis(100));
+        o.joint_state(0);
+        o.frame(33, t0, "a");
+        o.frame(66, t0, "b");
+        assert!(o.due(t0).is_empty(), "the state stamped 20 may still come");
+        o.joint_state(20);
+        assert!(o.due(t0).is_empty());
+        o.joint_state(40);
+        assert_eq!(o.due(t0), [("a", false)]);
+        o.joint_state(80);
+        assert_eq!(o.due(t0), [("b", false)]);
+        // Stamped before a state that went out: at once.
+        o.frame(70, t0, "c");
+        assert_eq!(o.due(t0), [("c", false)]);
+    }
+
+    #[test]
+    fn without_joint_states_a_frame_goes_after_the_hold() {
+        let t0 = Instant::now();
+        let mut o = StampOrder::new(Duration::from_millis(100));
+        o.frame(33, t0, 1);
+        assert!(o.due(t0 + Duration::from_millis(99)).is_empty());
+        assert_eq!(o.due(t0 + Duration::from_millis(100)), [(1, true)]);
+        for i in 0..=StampOrder::<i32>::MAX_WAITING as i32 {
+            o.frame(100 + i64::from(i), t0, i);
+        }
+        assert_eq!(o.due(t0), [(0, true)], "too many waiting: the oldest goes");
+        assert_eq!(o.flush().len(), StampOrder::<i32>::MAX_WAITING);
     }
 }

@@ -4,7 +4,10 @@
 //! `xtion/rgb/image_raw/compressed` (JPEG) — and executes `arm_controller/command`
 //! trajectories as a position trajectory controller does ([`crate::edge::trajectory`]). It
 //! runs in real time and stamps its messages with the wall clock at sim time zero plus sim
-//! time, like a robot's drivers.
+//! time, like a robot's drivers. Sim time zero comes [`FakeTiagoConfig::start_delay`] after
+//! its topics are advertised, so the subscribers that were waiting for it (the bridge,
+//! `rosbag record`) have connected and all get the trial from its first message, as
+//! `rosbag play --delay` does (otherwise each missed a different first 0.3–0.5 s).
 //!
 //! With a bus it also publishes its `ACTOR_STATUS` there and can stop a while after the first
 //! verdict on `SELF_EVIDENCE` (what a launch file needs to end a trial).
@@ -45,6 +48,8 @@ pub struct FakeTiagoConfig {
     /// Stop this many seconds after a verdict on the bus's `SELF_EVIDENCE`.
     pub stop_after_verdict: Option<f64>,
     pub heartbeat: Duration,
+    /// Between advertising the topics and sim time zero.
+    pub start_delay: Duration,
 }
 
 /// Why the fake TIAGo could not run.
@@ -208,12 +213,21 @@ pub fn run(
         return Ok(FakeTiagoReport::default());
     };
     tracing::info!(
-        "fake TIAGo: scene {} seed {} on {} as {}",
+        "fake TIAGo: scene {} seed {} on {} as {}; starting in {:?}",
         config.scene.scene.name(),
         config.scene.seed,
         config.names.master_uri,
-        config.names.node
+        config.names.node,
+        config.start_delay
     );
+    // Subscribers connect meanwhile (the runtime's threads accept them).
+    let delay = Instant::now();
+    while delay.elapsed() < config.start_delay {
+        if stop.load(Ordering::Relaxed) {
+            return Ok(FakeTiagoReport::default());
+        }
+        std::thread::sleep(Duration::from_millis(20).min(config.start_delay));
+    }
     let epoch = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_micros() as i64);
