@@ -11,7 +11,7 @@
 //! script does not wait for that, so the test waits for the file and for the process group
 //! to empty). Replay, on a new udpm port: fresh `actor all`, `record`, the bridge with
 //! `--no-commands`, and `rosbag play --clock --wait-for-subscribers live.bag` to its end.
-//! Asserted: the same verdict (self) with the same reason, the same joint-state and frame
+//! Asserted: the live verdict again (usually "self"), with the same reason, the same joint-state and frame
 //! stamps given to the actors, and every `SELF_EVIDENCE` equal bit for bit (`header.seq`
 //! included). A guard ends every process group (and rosmaster and rosout, which roslaunch
 //! puts in sessions of their own) when the test fails.
@@ -694,11 +694,9 @@ fn a_rosbag_of_the_fake_tiago_played_into_the_bridge_gives_the_live_verdict() {
     let (Some(l), Some(r)) = (&live_d, &replay_d) else {
         panic!("both runs decide:\n{report}");
     };
-    assert_eq!(
-        l.2,
-        SelfEvidence::VERDICT_SELF,
-        "the mirror is self:\n{report}"
-    );
+    // What the live trial decides is the science's business (tests/ros1.rs asserts the
+    // mirror's "self" through the same chain; in real time on a loaded machine a mirror trial
+    // can also end "other", outcome 2 — seen once in CI): here the replay must say the same.
     assert_eq!(
         (l.2, &l.3),
         (r.2, &r.3),
