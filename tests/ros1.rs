@@ -408,12 +408,19 @@ fn dry_run_start_pose_and_a_hold_on_ctrl_c() {
         "the dry run sent nothing: {} trajectories before {t_live} (dry run from {t_dry})",
         received.iter().filter(|r| r.t < t_live).count()
     );
+    // The start pose first (sent until the move's time is up, in case the controller
+    // connected late), then the commands.
     let first = received.first().expect("trajectories from the live bridge");
     assert_eq!(
         positions(first),
         soft(tiago::wave::START),
         "the start pose first"
     );
+    let start_poses = received
+        .iter()
+        .take_while(|r| positions(r) == soft(tiago::wave::START))
+        .count();
+    assert!(start_poses >= 1, "{start_poses}");
     assert!(
         (first.points[0].time_from_start - 1.0).abs() < 1e-6,
         "slowly: {}",

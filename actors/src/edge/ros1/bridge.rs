@@ -281,6 +281,8 @@ struct Bridge {
     /// The start pose is under way until then (commands withheld).
     starting_until: Option<Instant>,
     start_pose_done: bool,
+    /// When the start pose's trajectory last went out.
+    start_sent: Option<Instant>,
     epoch: Instant,
     last_input_utime: i64,
     status_seq: i64,
@@ -395,6 +397,7 @@ impl Bridge {
             deadman,
             starting_until: None,
             start_pose_done: false,
+            start_sent: None,
             epoch: Instant::now(),
             last_input_utime: 0,
             status_seq: 0,
@@ -643,8 +646,7 @@ impl Bridge {
         self.order.joint_state(msg.header.utime);
         self.last_joint_state = Some(msg);
         self.release_frames();
-        if let Some(pose) = self.config.start_pose.filter(|_| !self.start_pose_done) {
-            self.start_pose_done = true;
+        if let Some(pose) = self.config.start_pose {
             self.move_to_start(q, pose, arm).await;
         }
     }
@@ -687,19 +689,32 @@ impl Bridge {
         self.publish(CAMERA_RGB, &img);
     }
 
-    /// The slow move to the start pose: one trajectory, commands withheld until it is done.
+    /// The slow move to the start pose, before any command: its trajectory goes out on the
+    /// first joint state and again every half second (from where the arm is then) until the
+    /// move's time is up, so a controller that connects late still gets it; commands wait.
     async fn move_to_start(
         &mut self,
         q: [f64; 7],
         pose: StartPose,
         arm: Option<&Publisher<trajectory_msgs::JointTrajectory>>,
     ) {
+        let now = Instant::now();
+        let resend = Duration::from_millis(500);
+        match (self.start_pose_done, self.starting_until, self.start_sent) {
+            (false, _, _) => {}
+            (true, Some(until), Some(sent)) if now < until && now - sent >= resend => {}
+            _ => return,
+        }
         let (target, _) = self.config.limits.clamp_position(pose.target);
         let farthest = (0..7).map(|i| (target[i] - q[i]).abs()).fold(0.0, f64::max);
         let secs = (farthest / pose.speed.abs().max(1e-3)).max(1.0);
+        if !self.start_pose_done {
+            self.start_pose_done = true;
+            tracing::info!("moving to the start pose {target:?} in {secs:.1} s; commands wait");
+            self.starting_until = Some(now + Duration::from_secs_f64(secs + 0.5));
+        }
+        self.start_sent = Some(now);
         let us = (secs * 1e6) as i64;
-        tracing::info!("moving to the start pose {target:?} in {secs:.1} s; commands wait");
-        self.starting_until = Some(Instant::now() + Duration::from_secs_f64(secs + 0.5));
         self.send(arm, convert::arm_trajectory(target, us), "start pose")
             .await;
     }
