@@ -363,6 +363,31 @@ impl Drop for RosCore {
 }
 
 /// Waits until every algorithm actor has published a status on `bus`.
+/// A recorder of `bus` to `log` and fresh actors on it, once they have reported; `tag`
+/// names the run in their output.
+fn listening(env: &Env, bus: &str, lcm: &LcmBus, log: &Path, tag: &str) -> (Proc, Proc) {
+    let log = log.to_str().unwrap();
+    let recorder = env.selfother(
+        &format!("recorder{tag}"),
+        &["record", "--bus", bus, "-o", log, "--channel", RECORDED],
+    );
+    let actors = env.selfother(
+        &format!("actors{tag}"),
+        &[
+            "actor",
+            "all",
+            "--bus",
+            bus,
+            "--seed",
+            "1",
+            "--heartbeat-ms",
+            "200",
+        ],
+    );
+    await_actors(lcm);
+    (recorder, actors)
+}
+
 fn await_actors(bus: &LcmBus) {
     let (tx, rx) = mpsc::channel();
     let _s = bus
@@ -494,32 +519,7 @@ fn a_rosbag_of_the_fake_tiago_played_into_the_bridge_gives_the_live_verdict() {
     // Live: the fake TIAGo closes the loop through the bridge; rosbag records its topics.
     let bus = url(live_port);
     let lcm = LcmBus::open(&bus).unwrap();
-    let mut recorder = env.selfother(
-        "recorder",
-        &[
-            "record",
-            "--bus",
-            &bus,
-            "-o",
-            live_log.to_str().unwrap(),
-            "--channel",
-            RECORDED,
-        ],
-    );
-    let mut actors = env.selfother(
-        "actors",
-        &[
-            "actor",
-            "all",
-            "--bus",
-            &bus,
-            "--seed",
-            "1",
-            "--heartbeat-ms",
-            "200",
-        ],
-    );
-    await_actors(&lcm);
+    let (mut recorder, mut actors) = listening(&env, &bus, &lcm, &live_log, "");
     let mut bridge = env.selfother("bridge", &["actor", "ros1-bridge", "--bus", &bus]);
     let mut rosbag = {
         let mut c = env.command("rosbag");
@@ -573,32 +573,7 @@ fn a_rosbag_of_the_fake_tiago_played_into_the_bridge_gives_the_live_verdict() {
     // no commands, on a bus of their own.
     let bus = url(replay_port);
     let lcm = LcmBus::open(&bus).unwrap();
-    let mut recorder = env.selfother(
-        "recorder (replay)",
-        &[
-            "record",
-            "--bus",
-            &bus,
-            "-o",
-            replay_log.to_str().unwrap(),
-            "--channel",
-            RECORDED,
-        ],
-    );
-    let mut actors = env.selfother(
-        "actors (replay)",
-        &[
-            "actor",
-            "all",
-            "--bus",
-            &bus,
-            "--seed",
-            "1",
-            "--heartbeat-ms",
-            "200",
-        ],
-    );
-    await_actors(&lcm);
+    let (mut recorder, mut actors) = listening(&env, &bus, &lcm, &replay_log, " (replay)");
     let (tx, answers) = mpsc::channel();
     let _answers = lcm
         .subscribe_bytes(
