@@ -172,6 +172,15 @@ fn soft(q: [f64; 7]) -> [f64; 7] {
     })
 }
 
+/// The bridge's "rejected N (too old M)".
+fn rejections(detail: &str) -> (u64, u64) {
+    let re = regex::Regex::new(r"rejected (\d+) \(too old (\d+)\)").unwrap();
+    let c = re
+        .captures(detail)
+        .expect("the bridge's rejection counters");
+    (c[1].parse().unwrap(), c[2].parse().unwrap())
+}
+
 fn positions(r: &Received) -> [f64; 7] {
     r.points[0].positions.as_slice().try_into().unwrap()
 }
@@ -313,7 +322,11 @@ fn a_stock_rospy_tiago_gets_only_safe_commands() {
     );
 
     let status = ear.with(|h| h.bridge.clone().unwrap());
-    assert!(status.detail.contains("rejected 3"), "{}", status.detail);
+    // NaN and the unknown joint are refused as such; the old one as too old — and, on a loaded
+    // machine, a valid command whose joint state reached this test late may be too.
+    let (rejected, too_old) = rejections(&status.detail);
+    assert_eq!(rejected - too_old, 2, "{}", status.detail);
+    assert!(too_old >= 1, "{}", status.detail);
     assert!(status.detail.contains("holds 2"), "{}", status.detail);
     assert!(
         ear.dropped("ARM_VELOCITY_CMD") > withheld_before,

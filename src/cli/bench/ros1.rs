@@ -423,7 +423,7 @@ mod measure {
     /// physics ticks, late ticks.
     const TIAGO_REPORT: &str = r"(\d+) physics ticks \((\d+) late\), (\d+) joint states, (\d+) frames; trajectories (\d+) \(rejected (\d+)\)";
     /// The bridge's `BridgeReport`.
-    const BRIDGE_REPORT: &str = r"joint states (\d+) \(bad (\d+)\), frames (\d+) \(bad (\d+)\), lagged (\d+); commands received (\d+) sent (\d+) rejected (\d+) withheld (\d+), values clamped \d+, holds (\d+)";
+    const BRIDGE_REPORT: &str = r"joint states (\d+) \(bad (\d+)\), frames (\d+) \(bad (\d+)\), lagged (\d+); commands received (\d+) sent (\d+) rejected (\d+) \(too old \d+\) withheld (\d+), values clamped \d+, holds (\d+)";
 
     /// A channel counter of an actor's last status.
     fn channel_count(
@@ -992,8 +992,8 @@ mod measure {
                 Some(vec![2950, 3, 2950, 1770, 2900, 0])
             );
             let bridge = "ros1-bridge: joint states 2950 (bad 0), frames 1769 (bad 0), lagged 1; \
-                          commands received 2949 sent 2901 rejected 0 withheld 48, values \
-                          clamped 12, holds 2, reconnects 0";
+                          commands received 2949 sent 2901 rejected 0 (too old 0) withheld 48, \
+                          values clamped 12, holds 2, reconnects 0";
             assert_eq!(
                 counters(&["nothing here", bridge], BRIDGE_REPORT),
                 Some(vec![2950, 0, 1769, 0, 1, 2949, 2901, 0, 48, 2])

@@ -147,6 +147,9 @@ pub struct BridgeReport {
     pub values_clamped: u64,
     /// Refused: unknown joints, NaN, too old.
     pub commands_rejected: u64,
+    /// Of those, answering a joint state older than `max_command_age` (a slow sender or a
+    /// loaded link, rather than a wrong command).
+    pub commands_too_old: u64,
     /// Not sent: no fresh `/joint_states`, the start pose under way, no master, commands off.
     pub commands_withheld: u64,
     pub holds: u64,
@@ -158,8 +161,8 @@ impl std::fmt::Display for BridgeReport {
         write!(
             f,
             "joint states {} (bad {}), frames {} (bad {}, unordered {}), lagged {}; commands \
-             received {} sent {} rejected {} withheld {}, values clamped {}, holds {}, \
-             reconnects {}",
+             received {} sent {} rejected {} (too old {}) withheld {}, values clamped {}, \
+             holds {}, reconnects {}",
             self.joint_states,
             self.bad_joint_states,
             self.frames,
@@ -169,6 +172,7 @@ impl std::fmt::Display for BridgeReport {
             self.commands_received,
             self.commands_sent,
             self.commands_rejected,
+            self.commands_too_old,
             self.commands_withheld,
             self.values_clamped,
             self.holds,
@@ -745,6 +749,9 @@ impl Bridge {
             Ok(c) => c,
             Err(why) => {
                 self.report.commands_rejected += 1;
+                if matches!(why, command::Rejection::TooOld { .. }) {
+                    self.report.commands_too_old += 1;
+                }
                 let n = self.report.commands_rejected;
                 return self.warn("refused an ARM_VELOCITY_CMD", n, &why);
             }
