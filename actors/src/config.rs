@@ -1,12 +1,13 @@
 //! Every parameter of the algorithms in one TOML file, each section with its documented
-//! defaults: `[perception]` (DIS flow, moving mask, blobs), `[contingency]`, `[forward_model]`
+//! defaults: `[perception]` (DIS flow, moving mask, blobs), `[contingency]` (the classifier's
+//! training), `[timing]` (the temporal-contingency cue), `[forward_model]`
 //! (the MDN), `[inference]` (active inference), `[goals]` (the left/right goal schedule), `[evidence]` (evidence and learning).
 //! A missing section or field takes its default; an unknown one is an error.
 //! `selfother config` prints the defaults; `selfother config FILE` checks a file.
 
 use serde::{Deserialize, Serialize};
 
-use crate::contingency::ContingencyConfig;
+use crate::contingency::{ContingencyConfig, TimingConfig};
 use crate::evidence::EvidenceConfig;
 use crate::forward_model::MdnConfig;
 use crate::inference::{GoalConfig, InferenceConfig};
@@ -18,6 +19,7 @@ use crate::perception::PerceptionParams;
 pub struct Config {
     pub perception: PerceptionParams,
     pub contingency: ContingencyConfig,
+    pub timing: TimingConfig,
     pub forward_model: MdnConfig,
     pub inference: InferenceConfig,
     pub goals: GoalConfig,
@@ -35,6 +37,8 @@ pub enum ConfigError {
     Inference(#[from] crate::inference::InferenceError),
     #[error("in [evidence]")]
     Evidence(#[from] crate::evidence::EvidenceError),
+    #[error("in [timing]")]
+    Timing(#[from] crate::contingency::timing::TimingError),
 }
 
 impl Config {
@@ -44,6 +48,7 @@ impl Config {
         c.perception.validate()?;
         c.inference.validate()?;
         c.evidence.validate()?;
+        c.timing.validate()?;
         Ok(c)
     }
 

@@ -16,7 +16,7 @@ use lcmtypes::selfother::{ActorStatus, SelfEvidence};
 use sim::SceneConfig;
 
 use crate::actor::contingency::ContingencyNode;
-use crate::actor::evidence::EvidenceNode;
+use crate::actor::evidence::{reason_of, verdict_of, EvidenceNode};
 use crate::actor::forward_model::ForwardModelNode;
 use crate::actor::inference::InferenceNode;
 use crate::actor::perception::PerceptionNode;
@@ -25,6 +25,7 @@ use crate::actor::{spawn, Node};
 use crate::channels::SELF_EVIDENCE;
 use crate::config::Config;
 use crate::contingency::ContingencyModel;
+use crate::evidence::{Reason, Verdict};
 use crate::edge::sim::{Barrier, ClockMode, SimNodeConfig, SimNodeError, SimNodeReport};
 
 /// The actors that run the algorithms (the simulator and the recorder are their own loops).
@@ -158,9 +159,11 @@ pub fn start(
                 PerceptionNode::new(c.perception).map_err(|e| bad(&e))?,
                 hb,
             )?),
-            ActorKind::Contingency => {
-                Box::new(spawn(b, ContingencyNode::new(s.contingency.clone()), hb)?)
-            }
+            ActorKind::Contingency => Box::new(spawn(
+                b,
+                ContingencyNode::new(s.contingency.clone(), c.timing).map_err(|e| bad(&e))?,
+                hb,
+            )?),
             ActorKind::ForwardModel => {
                 let mut mdn = c.forward_model;
                 mdn.seed = s.seed;
@@ -233,13 +236,14 @@ pub struct TrialOutcome {
 }
 
 impl TrialOutcome {
-    /// `self`, `other` or `undecided`.
-    pub fn verdict(&self) -> &'static str {
-        match self.evidence.as_ref().map(|e| e.verdict) {
-            Some(SelfEvidence::VERDICT_SELF) => "self",
-            Some(SelfEvidence::VERDICT_OTHER) => "other",
-            _ => "undecided",
-        }
+    /// The verdict; `None`: undecided.
+    pub fn verdict(&self) -> Option<Verdict> {
+        self.evidence.as_ref().and_then(|e| verdict_of(e.verdict))
+    }
+
+    /// Why the verdict is what it is; `None`: undecided.
+    pub fn reason(&self) -> Option<Reason> {
+        self.evidence.as_ref().and_then(|e| reason_of(e.reason_code))
     }
 
     /// Seconds from the first observation to the verdict, if decided.

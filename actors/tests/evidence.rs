@@ -366,34 +366,40 @@ fn outcome_2_a_model_that_cannot_fit_is_other_judged_against_the_spread_of_the_s
     // 28 % unexplained (> 22 %), though it is within the live error bound (0.05).
     for fit in [0.2, 0.02] {
         let mut m = trained_machine();
-        m.trained(7_000_000, fit).unwrap();
+        m.trained(7_000_000, Some(fit)).unwrap();
         let d = m.decision().unwrap();
         assert_eq!(
             (d.verdict, d.reason),
-            (Verdict::Other, Reason::ModelErrorHigh),
+            (Verdict::Other, Reason::FitErrorHigh),
             "fit {fit}"
         );
     }
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.012).unwrap();
+    m.trained(7_000_000, Some(0.012)).unwrap();
     assert_eq!(m.phase(), Phase::Evaluating);
     // A hand that never moved cannot be told from anything else: outcome 2 whatever the fit.
     let mut m = Learning::new(EvidenceConfig::default()).unwrap();
     drive(&mut m, 0.0, 10.0, |_| (HAND, None, 0.95));
-    m.trained(7_000_000, 1e-6).unwrap();
-    assert_eq!(m.decision().unwrap().reason, Reason::ModelErrorHigh);
+    m.trained(7_000_000, Some(1e-6)).unwrap();
+    assert_eq!(m.decision().unwrap().reason, Reason::FitErrorHigh);
+    // A model that never came back is outcome 2 too, with its own reason.
+    let mut m = trained_machine();
+    m.trained(7_000_000, None).unwrap();
+    let d = m.decision().unwrap();
+    assert_eq!((d.verdict, d.reason), (Verdict::Other, Reason::TrainingFailed));
+    assert_eq!(d.reason.outcome(), 2);
 }
 
 #[test]
 fn outcome_2_error_that_stays_high_is_other() {
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.005).unwrap();
+    m.trained(7_000_000, Some(0.005)).unwrap();
     assert_eq!(m.phase(), Phase::Evaluating);
     drive(&mut m, 7.0, 5.0, |_| (HAND, Some([0.15, -0.1]), 0.95));
     let d = m.decision().unwrap();
     assert_eq!(
         (d.verdict, d.reason),
-        (Verdict::Other, Reason::ModelErrorHigh)
+        (Verdict::Other, Reason::LiveErrorHigh)
     );
     assert!((d.time_to_decision - 9.0).abs() < 0.05, "{d:?}");
 }
@@ -401,7 +407,7 @@ fn outcome_2_error_that_stays_high_is_other() {
 #[test]
 fn evaluation_waits_until_the_hand_was_seen_and_ignores_a_few_outliers() {
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.005).unwrap();
+    m.trained(7_000_000, Some(0.005)).unwrap();
     // The arm pauses: nothing seen for 3 s, longer than eval_time; still evaluating.
     drive(&mut m, 7.0, 3.0, |_| (None, None, 0.0));
     assert_eq!(m.phase(), Phase::Evaluating);
@@ -426,7 +432,7 @@ fn under_the_mixture_the_evaluation_judges_the_nearest_learnt_view() {
             drive(&mut m, 0.0, 10.0, |t| (waving(t), None, 0.95)).len(),
             1
         );
-        m.trained(7_000_000, 0.005).unwrap();
+        m.trained(7_000_000, Some(0.005)).unwrap();
         let forearm = [0.6, 0.4];
         for i in 0..90 {
             let t = 7.0 + f64::from(i) / 30.0;
@@ -450,12 +456,12 @@ fn under_the_mixture_the_evaluation_judges_the_nearest_learnt_view() {
 #[test]
 fn evaluation_gives_up_when_the_hand_is_never_seen() {
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.005).unwrap();
+    m.trained(7_000_000, Some(0.005)).unwrap();
     drive(&mut m, 7.0, 11.0, |_| (None, None, 0.0));
     let d = m.decision().unwrap();
     assert_eq!(
         (d.verdict, d.reason),
-        (Verdict::Other, Reason::ModelErrorHigh)
+        (Verdict::Other, Reason::HandNeverSeen)
     );
     // eval_timeout 10 s after the training at 7 s.
     assert!((d.time_to_decision - 17.0).abs() < 0.05, "{d:?}");
@@ -464,7 +470,7 @@ fn evaluation_gives_up_when_the_hand_is_never_seen() {
 #[test]
 fn outcome_3_small_error_accumulates_to_self() {
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.005).unwrap();
+    m.trained(7_000_000, Some(0.005)).unwrap();
     drive(&mut m, 7.0, 30.0, |t| {
         (HAND, Some([0.01 * t.sin(), 0.005]), 0.95)
     });
@@ -486,7 +492,7 @@ fn outcome_3_small_error_accumulates_to_self() {
 #[test]
 fn surprises_after_a_good_start_give_low_evidence() {
     let mut m = trained_machine();
-    m.trained(7_000_000, 0.005).unwrap();
+    m.trained(7_000_000, Some(0.005)).unwrap();
     // Good for the evaluation window, then the observation drifts off the prediction.
     drive(&mut m, 7.0, 40.0, |t| {
         let e = if t < 9.5 { 0.01 } else { 0.2 };
@@ -500,7 +506,7 @@ fn surprises_after_a_good_start_give_low_evidence() {
 fn bad_input_is_refused() {
     let mut m = Learning::new(EvidenceConfig::default()).unwrap();
     assert!(matches!(
-        m.trained(0, 0.005),
+        m.trained(0, Some(0.005)),
         Err(EvidenceError::NotTraining {
             phase: Phase::Observing
         })

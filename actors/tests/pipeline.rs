@@ -8,6 +8,7 @@ use std::time::Duration;
 
 use actors::channels::*;
 use actors::contingency::ContingencyModel;
+use actors::evidence::{Reason, Verdict};
 use actors::pipeline::{run_trial, start, ActorKind, Settings, TrialSpec};
 use bus::{Bus, InprocBus};
 use lcmtypes::selfother::{ActorStatus, Header, SelfEvidence};
@@ -26,7 +27,9 @@ fn spec(scene: SceneKind, seed: u64) -> TrialSpec {
 struct Trial {
     /// Every payload on the channel asked for, in order.
     messages: Vec<Vec<u8>>,
-    verdict: String,
+    verdict: Option<Verdict>,
+    /// Why (`None`: undecided).
+    reason: Option<Reason>,
     /// Every (channel, `header.source`) seen.
     published: BTreeSet<(String, String)>,
 }
@@ -48,7 +51,8 @@ fn trial_messages(spec: &TrialSpec, channel: &'static str) -> Trial {
     let (messages, published) = seen.lock().unwrap().clone();
     Trial {
         messages,
-        verdict: out.verdict().to_owned(),
+        verdict: out.verdict(),
+        reason: out.reason(),
         published,
     }
 }
@@ -138,8 +142,10 @@ fn garbage_on_every_input_is_counted_and_the_actors_go_on() {
 #[test]
 fn the_mirror_is_self() {
     let t = trial_messages(&spec(SceneKind::Mirror, 1), SELF_EVIDENCE);
-    assert_eq!(t.verdict, "self");
+    assert_eq!(t.verdict, Some(Verdict::SelfAgent));
+    assert_eq!(t.reason, Some(Reason::EvidenceHigh));
     let last = SelfEvidence::decode(t.messages.last().unwrap()).unwrap();
+    assert_eq!((last.outcome, last.reason_code), (3, SelfEvidence::REASON_EVIDENCE_HIGH));
     assert!(last.reason.starts_with("outcome 3"), "{last:?}");
     let declared: BTreeSet<(String, String)> = actors::graph::in_process()
         .iter()
@@ -151,13 +157,14 @@ fn the_mirror_is_self() {
 #[test]
 fn another_robot_is_other() {
     let t = trial_messages(&spec(SceneKind::Robot, 1), SELF_EVIDENCE);
-    assert_eq!(t.verdict, "other");
+    assert_eq!(t.verdict, Some(Verdict::Other), "{:?}", t.reason);
 }
 
 #[test]
 fn a_static_room_is_other_after_the_collection_timeout() {
     let t = trial_messages(&spec(SceneKind::Static, 1), SELF_EVIDENCE);
-    assert_eq!(t.verdict, "other");
+    assert_eq!(t.verdict, Some(Verdict::Other));
+    assert_eq!(t.reason, Some(Reason::NoContingentSamples));
     let last = SelfEvidence::decode(t.messages.last().unwrap()).unwrap();
     assert!((last.time_to_decision_s - 20.0).abs() < 0.1, "{last:?}");
 }

@@ -11,6 +11,7 @@ use actors::channels::{
     BELIEF, CAMERA_RGB, CONTINGENCY, MDN_MODEL, SELF_EVIDENCE, TRAINING_SET, VISUAL_FEATURES,
 };
 use actors::forward_model::Mdn;
+use actors::evidence::Verdict;
 use actors::pipeline::TrialOutcome;
 use bus::BytesHandler;
 use lcmtypes::selfother::{
@@ -214,7 +215,7 @@ impl Collector {
             frames,
             training: s.training.clone(),
             model: s.model.clone(),
-            verdict: outcome.verdict().to_owned(),
+            verdict: Verdict::name_of(outcome.verdict()).to_owned(),
             reason: last.map(|e| e.reason.clone()).unwrap_or_default(),
             time_to_decision_s: outcome.time_to_decision_s(),
             snapshots,

@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use actors::evidence::Verdict;
 use actors::pipeline::TrialOutcome;
 use serde::Serialize;
 
@@ -52,7 +53,7 @@ impl Summary {
         Self {
             scene: scene.to_owned(),
             seed,
-            verdict: outcome.verdict().to_owned(),
+            verdict: Verdict::name_of(outcome.verdict()).to_owned(),
             time_to_decision_s: outcome.time_to_decision_s(),
             reason: outcome
                 .evidence

@@ -107,7 +107,7 @@ impl EvidenceNode {
                     "no MDN_MODEL answered the training request in {MAX_HELD_FRAMES} frames: \
                      the training failed"
                 );
-                self.finish_training(p, f64::MAX, out)?;
+                self.finish_training(p, None, out)?;
                 return self.drain(out);
             }
         }
@@ -142,7 +142,7 @@ impl EvidenceNode {
     fn finish_training(
         &mut self,
         p: Pending,
-        fit_error: f64,
+        fit_error: Option<f64>,
         out: &mut Outbox,
     ) -> Result<(), NodeError> {
         let trained = self.learning.trained(p.belief.header.utime, fit_error);
@@ -156,12 +156,15 @@ impl EvidenceNode {
         }
         let p = self.pending.take().expect("pending");
         let model = Mdn::from_lcm(m).ok().filter(|_| m.error.is_empty());
-        let fit_error = if model.is_some() && m.fit_error.is_finite() {
-            self.model = model.map(|(mdn, _)| mdn);
-            m.fit_error
-        } else {
-            tracing::warn!(frame = m.header.seq, error = %m.error, "the forward model failed to train");
-            f64::MAX
+        let fit_error = match model {
+            Some((mdn, _)) if m.fit_error.is_finite() => {
+                self.model = Some(mdn);
+                Some(m.fit_error)
+            }
+            _ => {
+                tracing::warn!(frame = m.header.seq, error = %m.error, "the forward model failed to train");
+                None
+            }
         };
         self.finish_training(p, fit_error, out)?;
         self.drain(out)
@@ -174,18 +177,19 @@ impl EvidenceNode {
             Some(l) => (l.l_i, l.ln_p_cont, l.l, l.p_norm),
             None => (0.0, c.p_contingent.max(f64::MIN_POSITIVE).ln(), 0.0, 0.0),
         };
-        let (verdict, reason, ttd) = match s.decision {
+        let (verdict, reason, code, outcome, ttd) = match s.decision {
             Some(d) => (
-                match d.verdict {
-                    Verdict::SelfAgent => SelfEvidence::VERDICT_SELF,
-                    Verdict::Other => SelfEvidence::VERDICT_OTHER,
-                },
-                reason_text(d.reason).to_owned(),
+                verdict_code(Some(d.verdict)),
+                d.reason.text().to_owned(),
+                reason_code(Some(d.reason)),
+                d.reason.outcome() as i8,
                 d.time_to_decision,
             ),
             None => (
-                SelfEvidence::VERDICT_UNDECIDED,
+                verdict_code(None),
                 phase_text(s.phase).to_owned(),
+                reason_code(None),
+                0,
                 -1.0,
             ),
         };
@@ -199,6 +203,8 @@ impl EvidenceNode {
             p_self: s.p_self,
             verdict,
             reason,
+            reason_code: code,
+            outcome,
             time_to_decision_s: ttd,
             samples_collected: s.samples as i32,
         }
@@ -275,17 +281,41 @@ fn phase_text(p: Phase) -> &'static str {
     }
 }
 
-fn reason_text(r: Reason) -> &'static str {
-    match r {
-        Reason::NoContingentSamples => "outcome 1: too few contingent samples to learn from",
-        Reason::ModelErrorHigh => {
-            "outcome 2: the learnt forward model does not predict what is seen"
-        }
-        Reason::EvidenceHigh => {
-            "outcome 3: the forward model predicts what is seen (p_self held high)"
-        }
-        Reason::EvidenceLow => "the forward model's predictions fail (p_self held low)",
+/// `SELF_EVIDENCE.verdict` of a verdict (`None`: undecided).
+pub fn verdict_code(v: Option<Verdict>) -> i8 {
+    match v {
+        None => SelfEvidence::VERDICT_UNDECIDED,
+        Some(Verdict::SelfAgent) => SelfEvidence::VERDICT_SELF,
+        Some(Verdict::Other) => SelfEvidence::VERDICT_OTHER,
     }
+}
+
+/// The verdict a `SELF_EVIDENCE.verdict` code stands for (`None`: undecided or unknown).
+pub fn verdict_of(code: i8) -> Option<Verdict> {
+    [Verdict::SelfAgent, Verdict::Other]
+        .into_iter()
+        .find(|v| verdict_code(Some(*v)) == code)
+}
+
+/// `SELF_EVIDENCE.reason_code` of a reason (`None`: undecided).
+pub fn reason_code(r: Option<Reason>) -> i8 {
+    match r {
+        None => SelfEvidence::REASON_NONE,
+        Some(Reason::NoContingentSamples) => SelfEvidence::REASON_NO_CONTINGENT_SAMPLES,
+        Some(Reason::FitErrorHigh) => SelfEvidence::REASON_FIT_ERROR_HIGH,
+        Some(Reason::LiveErrorHigh) => SelfEvidence::REASON_LIVE_ERROR_HIGH,
+        Some(Reason::HandNeverSeen) => SelfEvidence::REASON_HAND_NEVER_SEEN,
+        Some(Reason::TrainingFailed) => SelfEvidence::REASON_TRAINING_FAILED,
+        Some(Reason::EvidenceHigh) => SelfEvidence::REASON_EVIDENCE_HIGH,
+        Some(Reason::EvidenceLow) => SelfEvidence::REASON_EVIDENCE_LOW,
+    }
+}
+
+/// The reason a `SELF_EVIDENCE.reason_code` stands for (`None`: undecided or unknown).
+pub fn reason_of(code: i8) -> Option<Reason> {
+    Reason::ALL
+        .into_iter()
+        .find(|r| reason_code(Some(*r)) == code)
 }
 
 impl Node for EvidenceNode {

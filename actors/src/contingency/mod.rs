@@ -7,7 +7,9 @@
 //! - [`data`]: training sets from the simulator through our perception (the robot looking at
 //!   its own arm, no mirror, and away from it), with the view symmetries of the histogram;
 //! - [`train`]: the shipped weights regenerated from a seed, held-out scores, the scene check;
-//! - [`metrics`]: accuracy and ROC AUC.
+//! - [`metrics`]: accuracy and ROC AUC;
+//! - [`timing`]: the temporal cue — does the seen motion follow mine within a frame, later,
+//!   or not at all — that tells a mirror from another agent.
 //!
 //! The shipped weights (`actors/data/contingency.json`, [`ContingencyModel::shipped`]) are built
 //! into the binary; `selfother train-contingency` rewrites them.
@@ -16,7 +18,9 @@ pub mod data;
 pub mod features;
 pub mod metrics;
 pub mod model;
+pub mod timing;
 pub mod train;
 
 pub use features::{Features, NUM_FEATURES};
 pub use model::{ContingencyConfig, ContingencyError, ContingencyModel, ContingencyReport};
+pub use timing::{Timing, TimingConfig, TimingEstimate};

@@ -92,17 +92,87 @@ impl Phase {
     }
 }
 
-/// Why the verdict is what it is (the paper's three outcomes, Sec. 2.2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// Why the verdict is what it is (the paper's three outcomes, Sec. 2.2, and which check of
+/// each fired).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Reason {
     /// Outcome 1: no (or too few) contingent samples to learn from.
     NoContingentSamples,
-    /// Outcome 2: a model was trained but its error stays high.
-    ModelErrorHigh,
+    /// Outcome 2: the trained model's fit leaves too much of the samples' spread unexplained
+    /// (`fit_ratio_bound`).
+    FitErrorHigh,
+    /// Outcome 2: the model was learnt, but its live error while evaluating stays above
+    /// `error_bound`.
+    LiveErrorHigh,
+    /// Outcome 2: while evaluating, no contingent frame showed the hand (`eval_timeout`).
+    HandNeverSeen,
+    /// Outcome 2: the forward model did not train (it failed, or no model came back).
+    TrainingFailed,
     /// Outcome 3: the model predicts well and p_self was held above the self threshold.
     EvidenceHigh,
     /// The model predicted, but p_self was held below the other threshold.
     EvidenceLow,
+}
+
+impl Reason {
+    /// Every reason, in the order of the learning machine's checks.
+    pub const ALL: [Reason; 7] = [
+        Reason::NoContingentSamples,
+        Reason::FitErrorHigh,
+        Reason::LiveErrorHigh,
+        Reason::HandNeverSeen,
+        Reason::TrainingFailed,
+        Reason::EvidenceHigh,
+        Reason::EvidenceLow,
+    ];
+
+    /// The paper's outcome (Sec. 2.2): 1 nothing contingent, 2 a model that does not predict,
+    /// 3 a model that predicts and the evidence decided.
+    pub fn outcome(self) -> u8 {
+        match self {
+            Reason::NoContingentSamples => 1,
+            Reason::FitErrorHigh
+            | Reason::LiveErrorHigh
+            | Reason::HandNeverSeen
+            | Reason::TrainingFailed => 2,
+            Reason::EvidenceHigh | Reason::EvidenceLow => 3,
+        }
+    }
+
+    /// A short name for tables and JSON ("fit_error_high", …).
+    pub fn name(self) -> &'static str {
+        match self {
+            Reason::NoContingentSamples => "no_contingent_samples",
+            Reason::FitErrorHigh => "fit_error_high",
+            Reason::LiveErrorHigh => "live_error_high",
+            Reason::HandNeverSeen => "hand_never_seen",
+            Reason::TrainingFailed => "training_failed",
+            Reason::EvidenceHigh => "evidence_high",
+            Reason::EvidenceLow => "evidence_low",
+        }
+    }
+
+    /// In words, with its outcome.
+    pub fn text(self) -> &'static str {
+        match self {
+            Reason::NoContingentSamples => "outcome 1: too few contingent samples to learn from",
+            Reason::FitErrorHigh => {
+                "outcome 2: the forward model's fit leaves too much of where the hand went unexplained"
+            }
+            Reason::LiveErrorHigh => {
+                "outcome 2: the learnt forward model does not predict what is seen"
+            }
+            Reason::HandNeverSeen => {
+                "outcome 2: no contingent frame showed the hand while the model was evaluated"
+            }
+            Reason::TrainingFailed => "outcome 2: the forward model failed to train",
+            Reason::EvidenceHigh => {
+                "outcome 3: the forward model predicts what is seen (p_self held high)"
+            }
+            Reason::EvidenceLow => "the forward model's predictions fail (p_self held low)",
+        }
+    }
 }
 
 /// The decision and when it came.
@@ -320,12 +390,15 @@ impl Learning {
                 {
                     // The median: a few frames where perception's blob is the forearm, not
                     // the hand, must not decide whether the model predicts what is seen.
-                    let error = median(&mut self.eval_errors).unwrap_or(f64::INFINITY);
-                    if error > self.cfg.error_bound {
-                        self.decide(Verdict::Other, Reason::ModelErrorHigh, o.utime);
-                    } else {
-                        self.evidence = Evidence::new(self.cfg.clone());
-                        self.enter(Phase::Accumulating, o.utime);
+                    match median(&mut self.eval_errors) {
+                        None => self.decide(Verdict::Other, Reason::HandNeverSeen, o.utime),
+                        Some(e) if e > self.cfg.error_bound => {
+                            self.decide(Verdict::Other, Reason::LiveErrorHigh, o.utime)
+                        }
+                        Some(_) => {
+                            self.evidence = Evidence::new(self.cfg.clone());
+                            self.enter(Phase::Accumulating, o.utime);
+                        }
                     }
                 }
                 Ok(None)
@@ -396,17 +469,22 @@ impl Learning {
     }
 
     /// The forward model was trained at `utime` µs with fit error `fit_error` (median |ŝ − s_v|
-    /// on the samples, normalised units). Only valid in `Training`. Outcome 2 unless the fit
-    /// error is below `fit_ratio_bound` times the samples' spread.
-    pub fn trained(&mut self, utime: i64, fit_error: f64) -> Result<(), EvidenceError> {
+    /// on the samples, normalised units), or failed to train (`None`: outcome 2). Only valid
+    /// in `Training`. Outcome 2 unless the fit error is below `fit_ratio_bound` times the
+    /// samples' spread.
+    pub fn trained(&mut self, utime: i64, fit_error: Option<f64>) -> Result<(), EvidenceError> {
         if self.phase != Phase::Training {
             return Err(EvidenceError::NotTraining { phase: self.phase });
         }
+        let Some(fit_error) = fit_error else {
+            self.decide(Verdict::Other, Reason::TrainingFailed, utime);
+            return Ok(());
+        };
         if !fit_error.is_finite() || fit_error < 0.0 {
             return Err(EvidenceError::NonFinite { field: "fit_error" });
         }
         if fit_error >= self.cfg.fit_ratio_bound * self.spread {
-            self.decide(Verdict::Other, Reason::ModelErrorHigh, utime);
+            self.decide(Verdict::Other, Reason::FitErrorHigh, utime);
         } else {
             self.eval_errors.clear();
             self.enter(Phase::Evaluating, utime);

@@ -7,10 +7,27 @@
 use serde::{Deserialize, Serialize};
 
 /// Is that me?
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Verdict {
+    #[serde(rename = "self")]
     SelfAgent,
+    #[serde(rename = "other")]
     Other,
+}
+
+impl Verdict {
+    /// "self" or "other"; with [`Verdict::name_of`], "undecided" for no verdict.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::SelfAgent => "self",
+            Verdict::Other => "other",
+        }
+    }
+
+    /// The name of a verdict that may not have come: "undecided" for `None`.
+    pub fn name_of(v: Option<Verdict>) -> &'static str {
+        v.map_or("undecided", Verdict::name)
+    }
 }
 
 /// Watches p_self against two thresholds held for `hold` seconds.

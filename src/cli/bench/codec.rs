@@ -59,6 +59,8 @@ pub fn contingency() -> Contingency {
         features_utime: 1_699_999_999_966_667,
         logit: 1.25,
         p_contingent: 0.777_299_861_175_238,
+        // The C peer leaves the rest zero.
+        ..Default::default()
     }
 }
 

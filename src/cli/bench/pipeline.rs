@@ -6,6 +6,7 @@
 use std::sync::{Arc, Mutex};
 
 use actors::contingency::ContingencyModel;
+use actors::evidence::Verdict;
 use actors::pipeline::{run_trial, TrialSpec};
 use sim::{SceneConfig, SceneKind};
 
@@ -78,7 +79,7 @@ fn measure(
         sim_s: out.sim_time_s,
         wall_s: out.wall_s,
         frames: out.sim.frames,
-        verdict: out.verdict(),
+        verdict: Verdict::name_of(out.verdict()),
         rss: vec![pick(0.25), pick(0.5), pick(0.75), pick(1.0)],
         peak: memory_mib().1,
     })

@@ -1,0 +1,230 @@
+//! `selfother experiment`: the paper's experiments (Sec. 3.2, Table 1) as many in-process
+//! trials, run `--jobs` at a time: the mirror at 10 random placements x 10 trials, another
+//! robot, a human, and our extra rows `sync` (a robot copying our arm: the paper's reading
+//! expects "self") and `static` (nothing moves: "other"). Prints the table, each condition's
+//! trials by reason, and writes it as JSON, one record per condition and split, every trial
+//! in it.
+//!
+//! [`suite`]: the conditions and their seeds (the `dev` and `test` splits); [`table`]: rows,
+//! reasons, the table.
+
+pub mod suite;
+pub mod table;
+
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::Instant;
+
+use actors::config::Config;
+use actors::contingency::ContingencyModel;
+use actors::pipeline::{run_trial, TrialSpec};
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use suite::{Condition, Job, Split};
+use table::{Row, TrialResult};
+
+/// Which seeds to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Splits {
+    Dev,
+    Test,
+    /// `test`, then `dev` beside it.
+    Both,
+}
+
+impl Splits {
+    fn list(self) -> Vec<Split> {
+        match self {
+            Splits::Dev => vec![Split::Dev],
+            Splits::Test => vec![Split::Test],
+            Splits::Both => vec![Split::Test, Split::Dev],
+        }
+    }
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// `paper` (mirror 10x10, robot 100, human 100, sync 10, static 10) or `smoke` (a few of
+    /// each, for CI).
+    #[arg(long, default_value = "paper", value_parser = ["paper", "smoke"])]
+    suite: String,
+    /// Seeds: `dev` (what defaults may be tuned on), `test` (held out: what the README
+    /// reports) or `both`.
+    #[arg(long, value_enum, default_value = "test")]
+    split: Splits,
+    /// Trials per condition instead of the suite's (the mirror's spread over up to 10
+    /// placements).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Trials run at once [default: the number of CPUs].
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Also write the table as JSON here.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    #[command(flatten)]
+    algorithms: super::config::AlgorithmArgs,
+    /// A trial still undecided after this many sim seconds counts as undecided.
+    #[arg(long, default_value_t = 60.0)]
+    max_duration: f64,
+}
+
+fn run_one(
+    job: &Job,
+    c: &Condition,
+    config: &Config,
+    contingency: &ContingencyModel,
+    max_duration: f64,
+) -> anyhow::Result<TrialResult> {
+    let mut spec = TrialSpec::new(c.scene_config(job.scene_seed), job.seed, contingency.clone());
+    spec.settings.config = config.clone();
+    spec.max_duration_s = max_duration;
+    let out = run_trial(&spec, None)
+        .with_context(|| format!("{} trial, scene seed {}", c.name, job.scene_seed))?;
+    Ok(TrialResult {
+        scene_seed: job.scene_seed,
+        seed: job.seed,
+        verdict: out.verdict(),
+        reason: out.reason(),
+        time_to_decision_s: out.time_to_decision_s(),
+        wall_s: out.wall_s,
+        sim_s: out.sim_time_s,
+    })
+}
+
+/// Every trial of `conditions` on each of `splits`, `jobs_n` at a time, with a progress bar;
+/// one row per condition and split (split by split, conditions in order), and the wall time.
+pub fn run_suite(
+    conditions: &[Condition],
+    splits: &[Split],
+    config: &Config,
+    contingency: &ContingencyModel,
+    jobs_n: Option<usize>,
+    max_duration: f64,
+) -> anyhow::Result<(Vec<Row>, f64)> {
+    let groups: Vec<(Split, usize)> = splits
+        .iter()
+        .flat_map(|&s| (0..conditions.len()).map(move |c| (s, c)))
+        .collect();
+    let all: Vec<(usize, Job)> = splits
+        .iter()
+        .enumerate()
+        .flat_map(|(si, &s)| {
+            suite::jobs(conditions, s)
+                .into_iter()
+                .map(move |j| (si * conditions.len() + j.condition, j))
+        })
+        .collect();
+    let jobs_n = jobs_n
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, all.len().max(1));
+    eprintln!(
+        "experiment: {} trials on {}, {jobs_n} at a time",
+        all.len(),
+        splits
+            .iter()
+            .map(|s| s.name())
+            .collect::<Vec<_>>()
+            .join(" and ")
+    );
+    let bar = ProgressBar::with_draw_target(Some(all.len() as u64), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} trials, {elapsed} elapsed, eta {eta} {msg}",
+        )
+        .expect("template"),
+    );
+    let started = Instant::now();
+    let queue = Arc::new(Mutex::new(all.into_iter().collect::<VecDeque<_>>()));
+    let (tx, rx) = mpsc::channel();
+    let workers: Vec<_> = (0..jobs_n)
+        .map(|_| {
+            let (queue, tx) = (Arc::clone(&queue), tx.clone());
+            let (config, contingency, conditions) =
+                (config.clone(), contingency.clone(), conditions.to_vec());
+            std::thread::spawn(move || loop {
+                let Some((group, job)) =
+                    queue.lock().unwrap_or_else(|p| p.into_inner()).pop_front()
+                else {
+                    return;
+                };
+                let c = &conditions[job.condition];
+                let r = run_one(&job, c, &config, &contingency, max_duration);
+                if tx.send((group, r)).is_err() {
+                    return;
+                }
+            })
+        })
+        .collect();
+    drop(tx);
+    let mut results: Vec<Vec<TrialResult>> = vec![Vec::new(); groups.len()];
+    for (group, r) in rx {
+        let r = r?;
+        let name = &conditions[groups[group].1].name;
+        bar.set_message(format!(
+            "last: {name} {}",
+            actors::evidence::Verdict::name_of(r.verdict)
+        ));
+        bar.inc(1);
+        results[group].push(r);
+    }
+    for w in workers {
+        let _ = w.join();
+    }
+    bar.finish_and_clear();
+    let rows = groups
+        .iter()
+        .zip(results)
+        .map(|(&(split, c), r)| Row::new(&conditions[c], split, r))
+        .collect();
+    Ok((rows, started.elapsed().as_secs_f64()))
+}
+
+/// Rows of the same condition next to each other (test, then dev).
+fn by_condition(mut rows: Vec<Row>, conditions: &[Condition]) -> Vec<Row> {
+    let position = |r: &Row| conditions.iter().position(|c| c.name == r.condition);
+    rows.sort_by_key(|r| position(r));
+    rows
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let (config, contingency) = a.algorithms.load()?;
+    let conditions = suite::paper(a.suite == "smoke", a.trials);
+    let (rows, wall) = run_suite(
+        &conditions,
+        &a.split.list(),
+        &config,
+        &contingency,
+        a.jobs,
+        a.max_duration,
+    )?;
+    let rows = by_condition(rows, &conditions);
+    print!("{}", table::table(&rows));
+    let trials: usize = rows.iter().map(|r| r.trials).sum();
+    let sim: f64 = rows.iter().flat_map(|r| &r.results).map(|r| r.sim_s).sum();
+    println!(
+        "{trials} trials, {sim:.0} s of sim time in {wall:.0} s wall ({:.1}x real time overall)",
+        sim / wall.max(1e-9)
+    );
+    for r in &rows {
+        for f in r.failures().take(5) {
+            println!(
+                "  {} ({}) not {}: scene seed {} seed {}: {} ({})",
+                r.condition,
+                r.split.name(),
+                r.expected.name(),
+                f.scene_seed,
+                f.seed,
+                actors::evidence::Verdict::name_of(f.verdict),
+                table::reason_label(f.reason)
+            );
+        }
+    }
+    if let Some(path) = &a.json {
+        let text = serde_json::to_string_pretty(&rows)?;
+        std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
