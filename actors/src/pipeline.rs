@@ -25,8 +25,8 @@ use crate::actor::{spawn, Node};
 use crate::channels::SELF_EVIDENCE;
 use crate::config::Config;
 use crate::contingency::ContingencyModel;
-use crate::evidence::{Reason, Verdict};
 use crate::edge::sim::{Barrier, ClockMode, SimNodeConfig, SimNodeError, SimNodeReport};
+use crate::evidence::{Reason, Verdict};
 
 /// The actors that run the algorithms (the simulator and the recorder are their own loops).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -161,7 +161,8 @@ pub fn start(
             )?),
             ActorKind::Contingency => Box::new(spawn(
                 b,
-                ContingencyNode::new(s.contingency.clone(), c.timing).map_err(|e| bad(&e))?,
+                ContingencyNode::new(s.contingency.clone(), c.timing, c.tracks)
+                    .map_err(|e| bad(&e))?,
                 hb,
             )?),
             ActorKind::ForwardModel => {
@@ -243,7 +244,9 @@ impl TrialOutcome {
 
     /// Why the verdict is what it is; `None`: undecided.
     pub fn reason(&self) -> Option<Reason> {
-        self.evidence.as_ref().and_then(|e| reason_of(e.reason_code))
+        self.evidence
+            .as_ref()
+            .and_then(|e| reason_of(e.reason_code))
     }
 
     /// Seconds from the first observation to the verdict, if decided.

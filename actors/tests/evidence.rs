@@ -386,7 +386,10 @@ fn outcome_2_a_model_that_cannot_fit_is_other_judged_against_the_spread_of_the_s
     let mut m = trained_machine();
     m.trained(7_000_000, None).unwrap();
     let d = m.decision().unwrap();
-    assert_eq!((d.verdict, d.reason), (Verdict::Other, Reason::TrainingFailed));
+    assert_eq!(
+        (d.verdict, d.reason),
+        (Verdict::Other, Reason::TrainingFailed)
+    );
     assert_eq!(d.reason.outcome(), 2);
 }
 

@@ -145,7 +145,10 @@ fn the_mirror_is_self() {
     assert_eq!(t.verdict, Some(Verdict::SelfAgent));
     assert_eq!(t.reason, Some(Reason::EvidenceHigh));
     let last = SelfEvidence::decode(t.messages.last().unwrap()).unwrap();
-    assert_eq!((last.outcome, last.reason_code), (3, SelfEvidence::REASON_EVIDENCE_HIGH));
+    assert_eq!(
+        (last.outcome, last.reason_code),
+        (3, SelfEvidence::REASON_EVIDENCE_HIGH)
+    );
     assert!(last.reason.starts_with("outcome 3"), "{last:?}");
     let declared: BTreeSet<(String, String)> = actors::graph::in_process()
         .iter()

@@ -8,9 +8,31 @@ use anyhow::Context;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A TOML configuration to check (without it: print the defaults).
-    #[arg(value_name = "FILE")]
+    /// A TOML configuration to check (without it: print the defaults of `--rules`).
+    #[arg(value_name = "FILE", conflicts_with = "rules")]
     file: Option<PathBuf>,
+    /// Whose rules: ours (the defaults) or the paper's (every departure of the README's table
+    /// that is a parameter set back).
+    #[arg(long, value_enum, default_value = "ours")]
+    rules: Rules,
+}
+
+/// Which rules a run follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Rules {
+    /// Our defaults (README, "Where we depart from the paper").
+    Ours,
+    /// The paper's rules: `actors::config::Config::paper`.
+    Paper,
+}
+
+impl Rules {
+    pub fn config(self) -> Config {
+        match self {
+            Rules::Ours => Config::default(),
+            Rules::Paper => Config::paper(),
+        }
+    }
 }
 
 /// The configuration in `file`, checked, or the defaults.
@@ -26,7 +48,10 @@ pub fn load(file: Option<&Path>) -> anyhow::Result<Config> {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let config = load(a.file.as_deref())?;
+    let config = match a.file {
+        Some(f) => load(Some(&f))?,
+        None => a.rules.config(),
+    };
     use std::io::Write;
     // Written, not printed: a closed pipe (`| head`) is an error, not a panic.
     write!(std::io::stdout().lock(), "{}", config.to_toml())?;
@@ -54,9 +79,14 @@ pub fn load_contingency(
 /// The algorithms' parameters and the classifier, as every command that runs actors takes them.
 #[derive(clap::Args)]
 pub struct AlgorithmArgs {
-    /// Algorithm parameters (TOML, as `selfother config` prints).
-    #[arg(long, value_name = "FILE")]
+    /// Algorithm parameters (TOML, as `selfother config` prints; missing fields take our
+    /// defaults).
+    #[arg(long, value_name = "FILE", conflicts_with = "rules")]
     pub config: Option<PathBuf>,
+    /// Our rules (the defaults) or the paper's, without a file (`selfother config --rules
+    /// paper` prints them).
+    #[arg(long, value_enum, default_value = "ours")]
+    pub rules: Rules,
     /// Contingency classifier weights (default: the shipped ones).
     #[arg(long, value_name = "FILE")]
     pub contingency: Option<PathBuf>,
@@ -65,9 +95,10 @@ pub struct AlgorithmArgs {
 impl AlgorithmArgs {
     /// The configuration and the classifier these arguments name.
     pub fn load(&self) -> anyhow::Result<(Config, actors::contingency::ContingencyModel)> {
-        Ok((
-            load(self.config.as_deref())?,
-            load_contingency(self.contingency.as_deref())?,
-        ))
+        let config = match &self.config {
+            Some(f) => load(Some(f))?,
+            None => self.rules.config(),
+        };
+        Ok((config, load_contingency(self.contingency.as_deref())?))
     }
 }

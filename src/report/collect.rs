@@ -10,8 +10,8 @@ use actors::actor::evidence::phase_of;
 use actors::channels::{
     BELIEF, CAMERA_RGB, CONTINGENCY, MDN_MODEL, SELF_EVIDENCE, TRAINING_SET, VISUAL_FEATURES,
 };
-use actors::forward_model::Mdn;
 use actors::evidence::Verdict;
+use actors::forward_model::Mdn;
 use actors::pipeline::TrialOutcome;
 use bus::BytesHandler;
 use lcmtypes::selfother::{

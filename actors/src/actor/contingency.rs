@@ -3,14 +3,16 @@
 //! times the timing cue's ([`crate::contingency::timing`]: does the seen motion move with
 //! mine, within a frame?).
 
-use lcmtypes::selfother::{Contingency, JointState, VisualFeatures};
+use lcmtypes::selfother::{Contingency, JointState, Track as TrackMsg, VisualFeatures};
 use lcmtypes::Message;
 
 use super::joints::{arm_joints, JointHistory};
 use super::node::{header, Node, NodeError, Outbox};
 use crate::channels::{CONTINGENCY, JOINT_STATE, VISUAL_FEATURES};
 use crate::contingency::timing::{seen_motion, TimingError};
-use crate::contingency::{ContingencyModel, Features, Timing, TimingConfig};
+use crate::contingency::{
+    BlobObs, ContingencyModel, Features, Timing, TimingConfig, TrackConfig, Tracks,
+};
 use crate::nn::activation::sigmoid;
 
 /// Runs the classifier and the timing cue on every frame's features.
@@ -18,6 +20,7 @@ pub struct ContingencyNode {
     model: ContingencyModel,
     joints: JointHistory,
     timing: Timing,
+    tracks: Tracks,
 }
 
 /// |v|, the arm's speed in joint space.
@@ -26,11 +29,16 @@ fn speed(v: &[f64; 7]) -> f64 {
 }
 
 impl ContingencyNode {
-    pub fn new(model: ContingencyModel, timing: TimingConfig) -> Result<Self, TimingError> {
+    pub fn new(
+        model: ContingencyModel,
+        timing: TimingConfig,
+        tracks: TrackConfig,
+    ) -> Result<Self, TimingError> {
         Ok(Self {
             model,
             joints: JointHistory::default(),
             timing: Timing::new(timing)?,
+            tracks: Tracks::new(tracks, timing)?,
         })
     }
 
@@ -46,10 +54,6 @@ impl ContingencyNode {
             ));
         }
         let h = header(ContingencyNode::NAME, v.header.utime, v.header.seq);
-        let timing = self.timing.push_seen(
-            v.header.utime,
-            seen_motion(v.moving_fraction, v.mean_flow),
-        );
         let (logit, p_classifier) = match self.joints.before(v.header.utime) {
             Some(j) => {
                 let f = Features {
@@ -62,12 +66,41 @@ impl ContingencyNode {
             }
             None => (f64::NEG_INFINITY, 0.0),
         };
-        let p_timing = timing.as_ref().map_or(0.5, |t| t.p_timing);
-        let p_contingent = if self.timing.config().enabled {
-            p_classifier * p_timing
-        } else {
-            p_classifier
+        let timing = self
+            .timing
+            .push_seen(v.header.utime, seen_motion(v.moving_fraction, v.mean_flow));
+        let blobs: Vec<BlobObs> = v
+            .blobs
+            .iter()
+            .map(|b| BlobObs {
+                centroid: b.centroid,
+                area: b.area,
+                mean_flow: b.mean_flow,
+            })
+            .collect();
+        let enabled = self.timing.config().enabled;
+        let combine = |p_timing: f64| {
+            if enabled {
+                p_classifier * p_timing
+            } else {
+                p_classifier
+            }
         };
+        let p_timing = timing.as_ref().map_or(0.5, |t| t.p_timing);
+        let tracks: Vec<TrackMsg> = self
+            .tracks
+            .push_frame(v.header.utime, &blobs)
+            .iter()
+            .map(|t| TrackMsg {
+                id: t.id as i32,
+                centroid: t.centroid,
+                seen: t.seen,
+                has_timing: t.estimate.is_some(),
+                p_timing: t.p_timing(),
+                best_lag_s: t.estimate.as_ref().map_or(0.0, |e| e.best_lag_s),
+                p_contingent: combine(t.p_timing()),
+            })
+            .collect();
         Ok(Contingency {
             header: h,
             features_utime: v.header.utime,
@@ -78,7 +111,9 @@ impl ContingencyNode {
             best_lag_s: timing.as_ref().map_or(0.0, |t| t.best_lag_s),
             r_best: timing.as_ref().map_or(0.0, |t| t.r_best),
             r_self: timing.as_ref().map_or(0.0, |t| t.r_self),
-            p_contingent,
+            p_contingent: combine(p_timing),
+            num_tracks: tracks.len() as i32,
+            tracks,
         })
     }
 }
@@ -92,7 +127,9 @@ impl Node for ContingencyNode {
         if channel == JOINT_STATE {
             let j = arm_joints(&JointState::decode(data)?)?;
             self.joints.push(j)?;
-            self.timing.push_speed(j.utime, speed(&j.velocity));
+            let s = speed(&j.velocity);
+            self.timing.push_speed(j.utime, s);
+            self.tracks.push_speed(j.utime, s);
             return Ok(());
         }
         let c = self.contingency(&VisualFeatures::decode(data)?)?;

@@ -10,14 +10,18 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
-use lcmtypes::selfother::{ActorStatus, Belief, Contingency, MdnModel, SelfEvidence, TrainingSet};
+use lcmtypes::selfother::{
+    ActorStatus, Belief, BlobEvidence as BlobEvidenceMsg, Contingency, MdnModel, SelfEvidence,
+    TrainingSet,
+};
 use lcmtypes::Message;
 
 use super::forward_model::ForwardModelNode;
 use super::node::{header, Node, NodeError, Outbox};
 use crate::channels::{ACTOR_STATUS, BELIEF, CONTINGENCY, MDN_MODEL, SELF_EVIDENCE, TRAINING_SET};
 use crate::evidence::{
-    EvidenceConfig, EvidenceError, Learning, Observation, Phase, Reason, Request, Sample, Verdict,
+    BlobChoice, BlobSample, Blobs, EvidenceConfig, EvidenceError, Learning, Observation, Phase,
+    Prediction, Reason, Request, Sample, Verdict,
 };
 use crate::forward_model::Mdn;
 
@@ -42,13 +46,18 @@ pub struct EvidenceNode {
     held: VecDeque<(Belief, Contingency)>,
     /// The newest forward model, for the mixture's density at mu.
     model: Option<Mdn>,
+    /// Every tracked blob's evidence, from the start of the accumulation.
+    blobs: Option<Blobs>,
+    cfg: EvidenceConfig,
     frames: u64,
 }
 
 impl EvidenceNode {
     pub fn new(cfg: EvidenceConfig) -> Result<Self, EvidenceError> {
         Ok(Self {
-            learning: Learning::new(cfg)?,
+            learning: Learning::new(cfg.clone())?,
+            blobs: None,
+            cfg,
             beliefs: BTreeMap::new(),
             contingencies: BTreeMap::new(),
             pending: None,
@@ -118,8 +127,11 @@ impl EvidenceNode {
     /// are rejected (the state stays as it was), so downstream never waits for it.
     fn step(&mut self, b: Belief, c: Contingency, out: &mut Outbox) -> Result<(), NodeError> {
         self.frames += 1;
-        let ticked = observation(&b, &c, self.model.as_ref())
-            .and_then(|o| self.learning.tick(&o).map_err(NodeError::rejected));
+        let ticked = observation(&b, &c, self.model.as_ref(), self.cfg.blob).and_then(|o| {
+            let request = self.learning.tick(&o).map_err(NodeError::rejected)?;
+            self.score_blobs(&b, &c, &o);
+            Ok(request)
+        });
         match ticked {
             Ok(Some(Request::Train(samples))) => {
                 let request = training_set(&b, &samples);
@@ -137,6 +149,32 @@ impl EvidenceNode {
                 Err(e)
             }
         }
+    }
+
+    /// While accumulating, every seen blob's evidence too.
+    fn score_blobs(&mut self, b: &Belief, c: &Contingency, o: &Observation) {
+        if self.learning.phase() != Phase::Accumulating || b.model_version <= 0 {
+            return;
+        }
+        let seen: Vec<BlobSample> = c
+            .tracks
+            .iter()
+            .filter(|t| t.seen)
+            .map(|t| BlobSample {
+                id: t.id,
+                s_v: t.centroid,
+                p_cont: t.p_contingent,
+            })
+            .collect();
+        let prediction = Prediction {
+            g: b.g,
+            variance: b.visual_variance.max(f64::MIN_POSITIVE),
+            mixture: o.mixture,
+        };
+        let cfg = &self.cfg;
+        self.blobs
+            .get_or_insert_with(|| Blobs::new(cfg.clone()))
+            .update(b.header.utime, &seen, &prediction);
     }
 
     fn finish_training(
@@ -193,6 +231,19 @@ impl EvidenceNode {
                 -1.0,
             ),
         };
+        let blobs: Vec<BlobEvidenceMsg> = self
+            .blobs
+            .iter()
+            .flat_map(|b| b.blobs())
+            .map(|b| BlobEvidenceMsg {
+                id: b.id,
+                centroid: b.s_v,
+                samples: b.samples as i32,
+                log_evidence: b.evidence.l().unwrap_or(0.0),
+                p_self: b.p_self(),
+                verdict: verdict_code(b.verdict),
+            })
+            .collect();
         SelfEvidence {
             header: header(Self::NAME, b.header.utime, b.header.seq),
             phase: phase_code(s.phase),
@@ -207,12 +258,24 @@ impl EvidenceNode {
             outcome,
             time_to_decision_s: ttd,
             samples_collected: s.samples as i32,
+            self_blob: self
+                .blobs
+                .as_ref()
+                .and_then(|b| b.self_blob())
+                .map_or(0, |b| b.id),
+            num_blobs: blobs.len() as i32,
+            blobs,
         }
     }
 }
 
 /// What the state machine sees of one frame.
-fn observation(b: &Belief, c: &Contingency, model: Option<&Mdn>) -> Result<Observation, NodeError> {
+fn observation(
+    b: &Belief,
+    c: &Contingency,
+    model: Option<&Mdn>,
+    blob: BlobChoice,
+) -> Result<Observation, NodeError> {
     let joints = |field: &str, v: &[f64]| {
         <[f64; 7]>::try_from(v)
             .map_err(|_| NodeError::rejected(format!("BELIEF has {} joints in {field}", v.len())))
@@ -222,7 +285,7 @@ fn observation(b: &Belief, c: &Contingency, model: Option<&Mdn>) -> Result<Obser
         Some(mdn) => Some(mdn.mixture(&joints("mu", &b.mu)?)),
         None => None,
     };
-    Ok(Observation {
+    let largest = Observation {
         utime: b.header.utime,
         s_p,
         s_v: b.detected.then_some(b.s_v),
@@ -230,6 +293,24 @@ fn observation(b: &Belief, c: &Contingency, model: Option<&Mdn>) -> Result<Obser
         variance: b.has_visual.then_some(b.visual_variance),
         mixture,
         p_cont: c.p_contingent,
+    };
+    let contingent = c
+        .tracks
+        .iter()
+        .filter(|t| t.seen && t.p_contingent.is_finite())
+        .max_by(|x, y| x.p_contingent.total_cmp(&y.p_contingent));
+    Ok(match (blob, contingent) {
+        (BlobChoice::Contingent, Some(t)) => {
+            let modelled = b.model_version > 0;
+            Observation {
+                s_v: Some(t.centroid),
+                e_v: modelled.then(|| [t.centroid[0] - b.g[0], t.centroid[1] - b.g[1]]),
+                variance: modelled.then_some(b.visual_variance),
+                p_cont: t.p_contingent,
+                ..largest
+            }
+        }
+        _ => largest,
     })
 }
 

@@ -9,7 +9,9 @@
 //! - [`train`]: the shipped weights regenerated from a seed, held-out scores, the scene check;
 //! - [`metrics`]: accuracy and ROC AUC;
 //! - [`timing`]: the temporal cue — does the seen motion follow mine within a frame, later,
-//!   or not at all — that tells a mirror from another agent.
+//!   or not at all — that tells a mirror from another agent;
+//! - [`tracks`]: blobs tracked across frames, each with its timing cue (which of two moving
+//!   things is me?).
 //!
 //! The shipped weights (`actors/data/contingency.json`, [`ContingencyModel::shipped`]) are built
 //! into the binary; `selfother train-contingency` rewrites them.
@@ -19,8 +21,10 @@ pub mod features;
 pub mod metrics;
 pub mod model;
 pub mod timing;
+pub mod tracks;
 pub mod train;
 
 pub use features::{Features, NUM_FEATURES};
 pub use model::{ContingencyConfig, ContingencyError, ContingencyModel, ContingencyReport};
 pub use timing::{Timing, TimingConfig, TimingEstimate};
+pub use tracks::{BlobObs, Track, TrackConfig, Tracks};

@@ -36,10 +36,10 @@ use std::collections::VecDeque;
 
 use serde::{Deserialize, Serialize};
 
-/// Why the timing cue refused its configuration.
+/// Why the timing cue (or the tracker) refused its configuration.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TimingError {
-    #[error("timing config: `{field}` is out of range")]
+    #[error("`{field}` is out of range")]
     Config { field: &'static str },
 }
 
@@ -90,8 +90,7 @@ impl TimingConfig {
         if !(self.self_lag_s.is_finite() && self.self_lag_s >= 0.0) {
             return bad("self_lag_s");
         }
-        if !(self.max_lag_s.is_finite() && self.max_lag_s > self.self_lag_s + self.lag_step_s)
-        {
+        if !(self.max_lag_s.is_finite() && self.max_lag_s > self.self_lag_s + self.lag_step_s) {
             return bad("max_lag_s");
         }
         if self.min_frames < 4 {
@@ -253,7 +252,7 @@ impl Timing {
     /// The seen motion `y` of the frame at `utime`, then the window's estimate (`None` while
     /// the window holds fewer than `min_frames` frames with my speed known at every lag).
     pub fn push_seen(&mut self, utime: i64, y: f64) -> Option<TimingEstimate> {
-        if y.is_finite() && self.seen.back().is_none_or(|&(t, _)| utime >= t) {
+        if y.is_finite() && self.seen.back().map_or(true, |&(t, _)| utime >= t) {
             self.seen.push_back((utime, y));
             let oldest = utime - (self.cfg.window_s * 1e6) as i64;
             while self.seen.front().is_some_and(|&(t, _)| t <= oldest) {
@@ -285,11 +284,15 @@ impl Timing {
             return None;
         }
         let profile: Vec<f64> = u.iter().map(|uk| correlation(uk, &y)).collect();
-        let (best, r_best) = profile
-            .iter()
-            .copied()
-            .enumerate()
-            .fold((0, f64::NEG_INFINITY), |b, (k, r)| if r > b.1 { (k, r) } else { b });
+        let (best, r_best) =
+            profile
+                .iter()
+                .copied()
+                .enumerate()
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |b, (k, r)| if r > b.1 { (k, r) } else { b },
+                );
         let s = self.cfg.max_self_lag();
         let r_self = profile[..=s]
             .iter()
@@ -357,10 +360,7 @@ mod tests {
     fn an_imitator_follows_late() {
         for delay in [0.1, 0.3, 0.5] {
             let e = run(|t| 0.4 * my_speed(t - delay));
-            assert!(
-                (e.best_lag_s - delay).abs() < 0.04,
-                "delay {delay}: {e:?}"
-            );
+            assert!((e.best_lag_s - delay).abs() < 0.04, "delay {delay}: {e:?}");
             assert!(e.p_timing < 0.05, "delay {delay}: {e:?}");
         }
     }
@@ -415,8 +415,14 @@ mod tests {
         let bad = |c: TimingConfig| Timing::new(c).is_err();
         let d = TimingConfig::default();
         assert!(bad(TimingConfig { window_s: 0.0, ..d }));
-        assert!(bad(TimingConfig { max_lag_s: 0.05, ..d }));
-        assert!(bad(TimingConfig { lag_step_s: f64::NAN, ..d }));
+        assert!(bad(TimingConfig {
+            max_lag_s: 0.05,
+            ..d
+        }));
+        assert!(bad(TimingConfig {
+            lag_step_s: f64::NAN,
+            ..d
+        }));
         assert!(bad(TimingConfig { min_frames: 2, ..d }));
         let mut t = Timing::new(d).unwrap();
         t.push_speed(2_000_000, 1.0);

@@ -24,9 +24,11 @@
 //! linear in the squared visual error. [`NormSpace::Linear`] keeps the literal formula
 //! (exp(L) computed with L capped at 700 so it cannot overflow). Both are clipped to [0, 1].
 //!
+//! [`Accumulation::Sum`] keeps the paper's running sum, for comparison.
+//!
 //! Then p_self ← p_self + K (p_norm − p_self) per visual sample (Alg. 1 line 29).
 
-use super::config::{EvidenceConfig, NormSpace};
+use super::config::{Accumulation, EvidenceConfig, NormSpace};
 use super::likelihood::{ln_p_cont, log_likelihood, mixture_log_likelihood, with_outliers};
 use crate::forward_model::Mixture;
 
@@ -124,9 +126,10 @@ impl Evidence {
         let l_i = with_outliers(inlier, self.cfg.outlier_probability);
         let lnp = ln_p_cont(p_cont, self.cfg.p_cont_floor);
         let x = l_i + lnp;
-        let l = match self.l {
-            None => x,
-            Some(l) => {
+        let l = match (self.l, self.cfg.accumulation) {
+            (None, _) => x,
+            (Some(l), Accumulation::Sum) => l + x,
+            (Some(l), Accumulation::LeakyMean) => {
                 let dt = (t - self.last_t).clamp(0.0, self.cfg.max_gap);
                 let w = 1.0 - (-dt / self.cfg.tau).exp();
                 l + w * (x - l)

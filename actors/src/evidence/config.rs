@@ -27,6 +27,28 @@ pub enum Likelihood {
     Mixture,
 }
 
+/// How L accumulates the per-sample log-evidence x_i = L_i + ln p(cont).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Accumulation {
+    /// L ← L + w (x_i − L), w = 1 − exp(−Δt/tau) (see [`super::accumulator`]).
+    LeakyMean,
+    /// L ← L + x_i: the paper's running sum (Alg. 1 line 26).
+    Sum,
+}
+
+/// Which blob is s_v, the seen hand the machine learns from and scores.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BlobChoice {
+    /// The largest moving blob (perception's s_v; the paper's).
+    Largest,
+    /// Of the tracked blobs seen in the frame, the one most likely moved by me (the highest
+    /// p(cont) of its own: the classifier's times its timing cue); the largest when no blob
+    /// is tracked. With two agents in view, the other's blob is not learnt as mine.
+    Contingent,
+}
+
 /// Every parameter of [`super::Evidence`] and [`super::Learning`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -39,6 +61,8 @@ pub struct EvidenceConfig {
     pub sigma_v_floor: f64,
     /// What L_i scores s_v against. Default `mixture` (README, "Where we depart").
     pub likelihood: Likelihood,
+    /// Which blob is s_v. Default `contingent` (README, "Where we depart").
+    pub blob: BlobChoice,
     /// epsilon: the probability that s_v is not the hand but anything in the image (the
     /// outlier process of [`super::likelihood::with_outliers`]); 0 is the paper's
     /// Gaussian. Default 0.05: L_i ≥ ln 0.05 ≈ −3.
@@ -48,6 +72,8 @@ pub struct EvidenceConfig {
     /// more than a good prediction earns (≈ 7): what the position alone cannot tell (an
     /// imitator's hand near where ours would be) the timing of the motion can.
     pub p_cont_floor: f64,
+    /// How L accumulates. Default `leaky_mean` (README, "Where we depart").
+    pub accumulation: Accumulation,
     /// Time constant of the leaky accumulation of L, s. Default 1.
     pub tau: f64,
     /// At most this much time, s, between two visual samples counts towards forgetting: while
@@ -80,6 +106,10 @@ pub struct EvidenceConfig {
     /// A visual error |e_v| above this is an outlier and starts learning (Alg. 1 line 30).
     /// Default 0.1 (64 px across). Without a model every visual sample is an outlier.
     pub outlier_bound: f64,
+    /// Outliers while accumulating start learning again, as in Alg. 1, where every outlier
+    /// does. Default false: the model is learnt once, and later outliers are surprises that
+    /// lower p_self (a person walking through would otherwise restart the trial).
+    pub relearn: bool,
     /// delta: a sample is contingent when p(cont) > delta (Alg. 1 line 32). Default 0.5.
     pub delta: f64,
     /// N_s: collect this many contingent samples, then train (Alg. 1 line 31). Default 200.
@@ -118,8 +148,10 @@ impl Default for EvidenceConfig {
             sigma_v: 0.0025,
             sigma_v_floor: 1e-4,
             likelihood: Likelihood::Mixture,
+            blob: BlobChoice::Contingent,
             outlier_probability: 0.05,
             p_cont_floor: 1e-6,
+            accumulation: Accumulation::LeakyMean,
             tau: 1.0,
             max_gap: 0.1,
             norm_space: NormSpace::Log,
@@ -132,6 +164,7 @@ impl Default for EvidenceConfig {
             hold: 2.0,
             hold_samples: 15,
             outlier_bound: 0.1,
+            relearn: false,
             delta: 0.5,
             n_samples: 200,
             collect_timeout: 20.0,

@@ -21,7 +21,8 @@
 //!   **outcome 2**: a model was learnt but does not predict what is seen.
 //! - **Accumulating**: the evidence (L, p_norm, p_self) accumulates from a fresh start; p_self
 //!   held above the self threshold → **outcome 3**: self; held below the other threshold →
-//!   other. Outliers here are surprises that lower p_self; they do not restart learning.
+//!   other. Outliers here are surprises that lower p_self; they restart learning only with
+//!   `relearn` (Alg. 1's loop, where every outlier does).
 //!
 //! Time is the observations' `utime` (µs); the trial starts at the first observation, and the
 //! time to decision is measured from there.
@@ -404,6 +405,11 @@ impl Learning {
                 Ok(None)
             }
             Phase::Accumulating => {
+                if self.cfg.relearn && o.e_v.is_some_and(|e| norm(&e) > self.cfg.outlier_bound) {
+                    self.samples.clear();
+                    self.enter(Phase::Collecting, o.utime);
+                    return Ok(self.collect(o, 0.0));
+                }
                 let t = secs(o.utime);
                 let sample = match (self.cfg.likelihood, o.s_v, o.mixture, o.e_v) {
                     (Likelihood::Mixture, Some(s_v), Some(m), _) => {

@@ -6,18 +6,22 @@
 //! - [`accumulator`]: leaky accumulation of L, p_norm and p_self (why leaky: see there);
 //! - [`verdict`]: thresholds held for a minimum time;
 //! - [`learning`]: outlier → collect → train → evaluate → the paper's three outcomes;
+//! - [`blobs`]: the same evidence per tracked blob, once the model predicts (which of two
+//!   moving things is me?);
 //! - [`config`]: [`EvidenceConfig`] with documented defaults.
 //!
 //! Pure: no I/O, no clock; time comes in as the observations' `utime`.
 
 pub mod accumulator;
+pub mod blobs;
 pub mod config;
 pub mod learning;
 pub mod likelihood;
 pub mod verdict;
 
 pub use accumulator::{Evidence, EvidenceSample};
-pub use config::{EvidenceConfig, Likelihood, NormSpace};
+pub use blobs::{BlobEvidence, BlobSample, Blobs, Prediction};
+pub use config::{Accumulation, BlobChoice, EvidenceConfig, Likelihood, NormSpace};
 pub use learning::{Decision, Learning, Observation, Phase, Reason, Request, Sample, Status};
 pub use verdict::{Decider, Verdict};
 

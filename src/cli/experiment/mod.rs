@@ -78,7 +78,11 @@ fn run_one(
     contingency: &ContingencyModel,
     max_duration: f64,
 ) -> anyhow::Result<TrialResult> {
-    let mut spec = TrialSpec::new(c.scene_config(job.scene_seed), job.seed, contingency.clone());
+    let mut spec = TrialSpec::new(
+        c.scene_config(job.scene_seed),
+        job.seed,
+        contingency.clone(),
+    );
     spec.settings.config = config.clone();
     spec.max_duration_s = max_duration;
     let out = run_trial(&spec, None)

@@ -219,8 +219,15 @@ mod tests {
         assert_eq!(row.p90_time_to_decision_s, Some(20.0));
         assert_eq!(row.failures().count(), 2);
         assert_eq!(
-            row.by_reason.iter().map(|(k, v)| (*k, *v)).collect::<Vec<_>>(),
-            [("evidence_high", 2), ("fit_error_high", 1), ("undecided", 1)]
+            row.by_reason
+                .iter()
+                .map(|(k, v)| (*k, *v))
+                .collect::<Vec<_>>(),
+            [
+                ("evidence_high", 2),
+                ("fit_error_high", 1),
+                ("undecided", 1)
+            ]
         );
         let json = serde_json::to_value(&row).unwrap();
         for key in [
@@ -238,6 +245,9 @@ mod tests {
         assert_eq!(json["results"][2]["reason"], "fit_error_high");
         assert_eq!(json["results"][3]["verdict"], "undecided");
         let text = table(&[row]);
-        assert!(text.contains("evidence_high 2, fit_error_high 1, undecided 1"), "{text}");
+        assert!(
+            text.contains("evidence_high 2, fit_error_high 1, undecided 1"),
+            "{text}"
+        );
     }
 }
