@@ -8,11 +8,11 @@ use std::future::Future;
 use std::pin::Pin;
 use std::str::FromStr;
 use std::sync::atomic::AtomicBool;
-use std::sync::{mpsc, Arc, Mutex};
+use std::sync::{mpsc, Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use bus::{Bus, BusError, BusExt, BytesHandler, ChannelStats, InprocBus};
-use lcmtypes::selfother::{ActorStatus, SelfEvidence};
+use lcmtypes::selfother::{ActorStatus, JointVelocityCmd, SelfEvidence};
 use sim::SceneConfig;
 
 use crate::actor::contingency::ContingencyNode;
@@ -22,7 +22,7 @@ use crate::actor::inference::InferenceNode;
 use crate::actor::perception::PerceptionNode;
 use crate::actor::shell::{GetStatus, NodeHandle};
 use crate::actor::{spawn, Node};
-use crate::channels::SELF_EVIDENCE;
+use crate::channels::{ARM_VELOCITY_CMD, SELF_EVIDENCE};
 use crate::config::Config;
 use crate::contingency::ContingencyModel;
 use crate::evidence::{Reason, Verdict};
@@ -255,6 +255,20 @@ impl TrialOutcome {
     }
 }
 
+/// Waits (at most `timeout`) for the command answering joint state `last`, the simulator's
+/// last: it ends right after publishing it, without waiting for the answer. On the in-process
+/// bus a message is handed to every subscriber before the next is delivered, so once the
+/// answer is here the last joint state is in every actor's mailbox, ahead of the status
+/// question: the counters then count every message of the trial, the same on every run
+/// (otherwise whether the last joint state was counted depended on the machine's load).
+fn await_last_command(answered: &(Mutex<i64>, Condvar), last: i64, timeout: Duration) {
+    let (tick, changed) = answered;
+    let tick = tick.lock().unwrap_or_else(|p| p.into_inner());
+    let _ = changed
+        .wait_timeout_while(tick, timeout, |t| *t < last)
+        .unwrap_or_else(|p| p.into_inner());
+}
+
 /// Runs one trial in this process; `tap`, if given, sees every message on the bus (on the
 /// bus's delivery thread: keep it quick). Returns when the verdict is in (plus the tail) or
 /// the maximum duration has passed.
@@ -298,6 +312,17 @@ pub fn run_trial(
         })?
     };
     let tap = tap.map(|t| bus.subscribe_bytes(".*", t)).transpose()?;
+    // The newest tick a command answered (see `await_last_command`).
+    let answered = Arc::new((Mutex::new(-1i64), Condvar::new()));
+    let commands = {
+        let answered = Arc::clone(&answered);
+        bus.subscribe_msg::<JointVelocityCmd, _>(ARM_VELOCITY_CMD, ChannelStats::new(), move |m| {
+            let (tick, changed) = &*answered;
+            let mut tick = tick.lock().unwrap_or_else(|p| p.into_inner());
+            *tick = (*tick).max(m.msg.tick);
+            changed.notify_all();
+        })?
+    };
 
     let started = Instant::now();
     let sim = crate::edge::sim::run(
@@ -319,6 +344,10 @@ pub fn run_trial(
         &stop,
     );
     let wall_s = started.elapsed().as_secs_f64();
+    if let Ok(report) = &sim {
+        await_last_command(&answered, report.joint_states as i64 - 1, spec.timeout);
+    }
+    drop(commands);
 
     let (status_tx, status_rx) = mpsc::channel();
     system.arbiter().spawn(async move {
