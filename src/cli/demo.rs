@@ -1,6 +1,10 @@
 //! `selfother demo`: one trial, every actor in this process on the in-process bus, the
 //! simulator in lock-step; a live progress line, then the verdict, the figures,
-//! `summary.json` and `frames.csv` in `--out`.
+//! `summary.json`, `frames.csv` and `timing.json` in `--out`.
+//!
+//! The README's figures are `docs/demo/`, made by `cargo run --release -- demo --out
+//! docs/demo` with every other argument at its default; `tests/demo_cli.rs` checks that the
+//! committed files are what that command writes now (all but `timing.json`, the wall clock).
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -21,7 +25,7 @@ pub struct Args {
     /// the forward model's initialisation.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Where the figures, summary.json and frames.csv go.
+    /// Where the figures, summary.json, frames.csv and timing.json go.
     #[arg(long, default_value = "out/demo")]
     out: PathBuf,
     #[command(flatten)]
@@ -72,7 +76,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     bar.finish();
 
     let th = plots::Thresholds::from(&spec.settings.config.evidence);
-    let (summary, files) = outputs::write(&collector, &outcome, scene, a.seed, &a.out, &th)?;
-    outputs::print(&summary, &files);
+    let written = outputs::write(&collector, &outcome, scene, a.seed, &a.out, &th)?;
+    outputs::print(&written);
     Ok(())
 }

@@ -27,8 +27,8 @@ pub struct Args {
     /// The trial's seed, for the simulator edge and the algorithm actors.
     #[arg(long)]
     seed: Option<u64>,
-    /// Record the run to DIR/run.lcm and, when it ends, write the figures, summary.json and
-    /// frames.csv there, as `selfother demo` does (from the recorded SELF_EVIDENCE and the
+    /// Record the run to DIR/run.lcm and, when it ends, write the figures, summary.json,
+    /// frames.csv and timing.json there, as `selfother demo` does (from the recorded SELF_EVIDENCE and the
     /// actors' messages: it works for a real robot too).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -82,8 +82,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let (collector, outcome) = outputs::from_log(log, started.elapsed().as_secs_f64())?;
         let (scene, seed) = trial::scene_and_seed(&file);
         let th = plots::Thresholds::from(&actors::config::Config::default().evidence);
-        let (summary, files) = outputs::write(&collector, &outcome, &scene, seed, dir, &th)?;
-        outputs::print(&summary, &files);
+        let written = outputs::write(&collector, &outcome, &scene, seed, dir, &th)?;
+        outputs::print(&written);
     }
     result
 }

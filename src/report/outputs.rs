@@ -1,6 +1,7 @@
 //! What `selfother demo` and `selfother launch --out` leave in their output folder — the
-//! figures, `summary.json` and `frames.csv` — from a collected trace, and the lines they
-//! print. [`from_log`] rebuilds the trace from a recorded LCM log, so a launched run (the
+//! figures, `summary.json`, `frames.csv` and `timing.json` — from a collected trace, and the
+//! lines they print. All but `timing.json` are the same bytes for the same trial
+//! ([`super::summary`]). [`from_log`] rebuilds the trace from a recorded LCM log, so a launched run (the
 //! simulator or a real robot) leaves what the demo leaves.
 
 use std::path::{Path, PathBuf};
@@ -14,10 +15,17 @@ use lcmtypes::Message;
 
 use super::collect::Collector;
 use super::plots;
-use super::summary::Summary;
+use super::summary::{Summary, Timing};
 
-/// Writes the figures, `summary.json` and `frames.csv` of the trial `outcome` ended into
-/// `out`; returns the summary and every file written.
+/// What [`write`] wrote: the summary, the timing and every file.
+pub struct Written {
+    pub summary: Summary,
+    pub timing: Timing,
+    pub files: Vec<PathBuf>,
+}
+
+/// Writes the figures, `summary.json`, `frames.csv` and `timing.json` of the trial `outcome`
+/// ended into `out`.
 pub fn write(
     collector: &Collector,
     outcome: &TrialOutcome,
@@ -25,7 +33,7 @@ pub fn write(
     seed: u64,
     out: &Path,
     thresholds: &plots::Thresholds,
-) -> anyhow::Result<(Summary, Vec<PathBuf>)> {
+) -> anyhow::Result<Written> {
     let trace = collector.trace(scene, seed, outcome);
     let figures = plots::write_all(&trace, out, thresholds)
         .with_context(|| format!("drawing the figures in {}", out.display()))?;
@@ -35,20 +43,40 @@ pub fn write(
         outcome,
         trace.training.len(),
         collector.fit_error(),
-        figures.clone(),
+        figures
+            .iter()
+            .map(|f| {
+                f.file_name()
+                    .expect("a figure's file")
+                    .to_string_lossy()
+                    .into()
+            })
+            .collect(),
     );
+    let timing = Timing::new(outcome);
     let path = out.join("summary.json");
     let csv = out.join("frames.csv");
+    let times = out.join("timing.json");
     let mut files = figures;
-    files.extend([path.clone(), csv.clone()]);
+    files.extend([path.clone(), csv.clone(), times.clone()]);
     summary.write(&path)?;
     super::csv::write_frames(&trace.frames, &csv)
         .with_context(|| format!("writing {}", csv.display()))?;
-    Ok((summary, files))
+    timing.write(&times)?;
+    Ok(Written {
+        summary,
+        timing,
+        files,
+    })
 }
 
 /// The verdict line, the timing line and the files, as the demo prints them.
-pub fn print(summary: &Summary, files: &[PathBuf]) {
+pub fn print(written: &Written) {
+    let Written {
+        summary,
+        timing,
+        files,
+    } = written;
     println!(
         "verdict: {}{} — {}",
         summary.verdict,
@@ -60,9 +88,9 @@ pub fn print(summary: &Summary, files: &[PathBuf]) {
     );
     println!(
         "{:.1} s of sim time in {:.1} s ({:.1}x real time), {} frames; forward model: {}",
-        summary.sim_time_s,
-        summary.wall_time_s,
-        summary.real_time_factor,
+        timing.sim_time_s,
+        timing.wall_time_s,
+        timing.real_time_factor,
         summary.frames,
         match summary.fit_error_px {
             Some(px) => format!("{} samples, fit error {px:.1} px", summary.training_samples),

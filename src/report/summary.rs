@@ -1,7 +1,17 @@
-//! `summary.json`: one trial's result in numbers.
+//! `summary.json`: one trial's result in numbers; `timing.json`: how long it took here.
+//!
+//! The two are apart so that `summary.json` is reproducible. A trial is a function of its
+//! scene, seed and algorithm parameters — the simulator runs in lock-step and every actor
+//! answers every frame, so the same seed gives the same messages — and `summary.json` holds
+//! only what follows from those: the verdict, the counters, the plots by file name (relative
+//! to the folder it is in, not to wherever `--out` pointed). Two runs write the same bytes,
+//! which is what lets `tests/demo_cli.rs` check the committed `docs/demo/summary.json`
+//! against a fresh `selfother demo`. The wall clock (how loaded this machine was) goes to
+//! `timing.json`, which is not committed and not compared.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+use actors::channels::ACTOR_STATUS;
 use actors::evidence::Verdict;
 use actors::pipeline::TrialOutcome;
 use serde::Serialize;
@@ -10,13 +20,16 @@ use serde::Serialize;
 #[derive(Debug, Serialize)]
 pub struct ActorCounters {
     pub actor: String,
+    /// Messages handled, but for the `ACTOR_STATUS` heartbeats: those go out by the wall
+    /// clock (once a second), so how many an actor heard says how fast this machine ran the
+    /// trial, not what the trial was. (`messages_out` never counts heartbeats.)
     pub messages_in: i64,
     pub messages_out: i64,
     pub decode_errors: i64,
     pub detail: String,
 }
 
-/// The trial in numbers.
+/// The trial in numbers: everything here is reproducible (see the module's comment).
 #[derive(Debug, Serialize)]
 pub struct Summary {
     pub scene: String,
@@ -28,14 +41,12 @@ pub struct Summary {
     pub reason: String,
     pub frames: u64,
     pub sim_time_s: f64,
-    pub wall_time_s: f64,
-    /// Sim seconds per wall second.
-    pub real_time_factor: f64,
     /// The forward model's training set size (0: it never trained).
     pub training_samples: usize,
     /// Median |s_v − g(q)| over the training set, pixels (×640); null without a model.
     pub fit_error_px: Option<f64>,
-    pub plots: Vec<PathBuf>,
+    /// The figures' file names, in the folder of `summary.json`.
+    pub plots: Vec<String>,
     pub actors: Vec<ActorCounters>,
     /// The simulator's counters.
     pub sim: String,
@@ -48,7 +59,7 @@ impl Summary {
         outcome: &TrialOutcome,
         training_samples: usize,
         fit_error: Option<f64>,
-        plots: Vec<PathBuf>,
+        plots: Vec<String>,
     ) -> Self {
         Self {
             scene: scene.to_owned(),
@@ -62,8 +73,6 @@ impl Summary {
                 .unwrap_or_default(),
             frames: outcome.sim.frames,
             sim_time_s: outcome.sim_time_s,
-            wall_time_s: outcome.wall_s,
-            real_time_factor: outcome.sim_time_s / outcome.wall_s.max(1e-9),
             training_samples,
             fit_error_px: fit_error.map(|e| e * 640.0),
             plots,
@@ -72,7 +81,12 @@ impl Summary {
                 .iter()
                 .map(|s| ActorCounters {
                     actor: s.actor.clone(),
-                    messages_in: s.messages_in,
+                    messages_in: s.messages_in
+                        - s.channels
+                            .iter()
+                            .filter(|c| c.channel == ACTOR_STATUS)
+                            .map(|c| c.received)
+                            .sum::<i64>(),
                     messages_out: s.messages_out,
                     decode_errors: s.decode_errors,
                     detail: s.detail.clone(),
@@ -84,8 +98,36 @@ impl Summary {
 
     /// Writes it as pretty JSON.
     pub fn write(&self, path: &Path) -> anyhow::Result<()> {
-        use anyhow::Context;
-        let text = serde_json::to_string_pretty(self)?;
-        std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))
+        write_json(self, path)
     }
+}
+
+/// How long the trial took on this machine: not reproducible, so not in [`Summary`].
+#[derive(Debug, Serialize)]
+pub struct Timing {
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    /// Sim seconds per wall second.
+    pub real_time_factor: f64,
+}
+
+impl Timing {
+    pub fn new(outcome: &TrialOutcome) -> Self {
+        Self {
+            sim_time_s: outcome.sim_time_s,
+            wall_time_s: outcome.wall_s,
+            real_time_factor: outcome.sim_time_s / outcome.wall_s.max(1e-9),
+        }
+    }
+
+    /// Writes it as pretty JSON.
+    pub fn write(&self, path: &Path) -> anyhow::Result<()> {
+        write_json(self, path)
+    }
+}
+
+fn write_json(value: &impl Serialize, path: &Path) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let text = serde_json::to_string_pretty(value)?;
+    std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))
 }
