@@ -1,22 +1,57 @@
 //! `selfother demo`, the README's first command, as a newcomer runs it: the mirror ends "self"
-//! by outcome 3, and the figures, `summary.json` and `frames.csv` are written.
+//! by outcome 3, and the figures, `summary.json` and `frames.csv` are written. And the
+//! README's figures, `docs/demo/`, are what `cargo run --release -- demo --out docs/demo`
+//! writes today. One run of the demo serves both tests.
 
-use std::process::Command;
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+use serde_json::Value;
+
+/// How to bring `docs/demo/` up to date, as the failure says it.
+const REGENERATE: &str = "run `cargo run --release -- demo --out docs/demo` and commit docs/demo";
+
+/// Written by every run, never committed nor compared: the wall clock.
+const NOT_COMPARED: [&str; 2] = ["timing.json", ".gitignore"];
+
+struct Demo {
+    dir: PathBuf,
+    output: Output,
+}
+
+/// The demo as the README's command runs it — every argument but `--out` at its default —
+/// once, for both tests.
+fn demo() -> &'static Demo {
+    static RUN: OnceLock<Demo> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("demo_cli");
+        let _ = std::fs::remove_dir_all(&dir);
+        let output = Command::new(env!("CARGO_BIN_EXE_selfother"))
+            .args(["demo", "--out", dir.to_str().unwrap()])
+            .output()
+            .expect("starting selfother demo");
+        Demo { dir, output }
+    })
+}
+
+/// The demo's stdout, once it has succeeded.
+fn succeeded(demo: &Demo) -> String {
+    let stdout = String::from_utf8_lossy(&demo.output.stdout).into_owned();
+    assert!(
+        demo.output.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&demo.output.stderr)
+    );
+    stdout
+}
 
 #[test]
 fn the_demo_recognises_itself_in_the_mirror_and_writes_its_report() {
-    let out_dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("demo_cli");
-    let _ = std::fs::remove_dir_all(&out_dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_selfother"))
-        .args(["demo", "--out", out_dir.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let demo = demo();
+    let stdout = succeeded(demo);
+    let out_dir = &demo.dir;
     assert!(stdout.starts_with("verdict: self after "), "{stdout}");
 
     let summary: serde_json::Value =
@@ -49,4 +84,99 @@ fn the_demo_recognises_itself_in_the_mirror_and_writes_its_report() {
         rows.len() - 1
     );
     assert!(rows.iter().any(|r| r.contains(",accumulating,")));
+
+    let timing: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("timing.json")).unwrap()).unwrap();
+    assert!(timing["wall_time_s"].as_f64().unwrap() > 0.0, "{timing}");
+}
+
+/// The same trial gives the same messages, so the same files: `docs/demo/` must hold exactly
+/// what the documented command writes now — the same files, `summary.json` equal on every
+/// field, `frames.csv` and the figures byte for byte (the wall clock, `timing.json`, apart).
+#[test]
+fn docs_demo_is_what_the_documented_command_writes() {
+    let demo = demo();
+    succeeded(demo);
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/demo");
+    let (old, new) = (files(&committed), files(&demo.dir));
+    let mut stale: Vec<String> = old
+        .symmetric_difference(&new)
+        .map(|f| match old.contains(f) {
+            true => format!("{f}: committed, no longer written"),
+            false => format!("{f}: written, not committed"),
+        })
+        .collect();
+    for f in old.intersection(&new) {
+        let (a, b) = (
+            std::fs::read(committed.join(f)).unwrap(),
+            std::fs::read(demo.dir.join(f)).unwrap(),
+        );
+        if a == b {
+            continue;
+        }
+        match f.rsplit_once('.').map(|(_, ext)| ext) {
+            Some("json") => json_differences(
+                f,
+                Some(&serde_json::from_slice(&a).unwrap()),
+                Some(&serde_json::from_slice(&b).unwrap()),
+                &mut stale,
+            ),
+            Some("csv") => stale.push(csv_difference(f, &a, &b)),
+            _ => stale.push(format!("{f}: not the same bytes")),
+        }
+    }
+    assert!(
+        stale.is_empty(),
+        "docs/demo/ is stale ({REGENERATE}):\n  {}",
+        stale.join("\n  ")
+    );
+}
+
+/// The names of the files in `dir` that are compared.
+fn files(dir: &Path) -> BTreeSet<String> {
+    std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|f| !NOT_COMPARED.contains(&f.as_str()))
+        .collect()
+}
+
+/// Every leaf where two JSON values differ, with its path.
+fn json_differences(path: &str, old: Option<&Value>, new: Option<&Value>, out: &mut Vec<String>) {
+    match (old, new) {
+        (Some(Value::Object(a)), Some(Value::Object(b))) => {
+            for k in a.keys().chain(b.keys()).collect::<BTreeSet<_>>() {
+                json_differences(&format!("{path}: {k}"), a.get(k), b.get(k), out);
+            }
+        }
+        (Some(Value::Array(a)), Some(Value::Array(b))) => {
+            for i in 0..a.len().max(b.len()) {
+                json_differences(&format!("{path}[{i}]"), a.get(i), b.get(i), out);
+            }
+        }
+        (a, b) if a != b => {
+            let show = |v: Option<&Value>| v.map_or("nothing".to_owned(), Value::to_string);
+            out.push(format!("{path}: committed {}, now {}", show(a), show(b)));
+        }
+        _ => {}
+    }
+}
+
+/// Where two CSV files part.
+fn csv_difference(name: &str, old: &[u8], new: &[u8]) -> String {
+    let (a, b) = (String::from_utf8_lossy(old), String::from_utf8_lossy(new));
+    let (a, b): (Vec<&str>, Vec<&str>) = (a.lines().collect(), b.lines().collect());
+    let line = a
+        .iter()
+        .zip(&b)
+        .position(|(x, y)| x != y)
+        .unwrap_or(a.len().min(b.len()));
+    format!(
+        "{name}: {} rows committed, {} now; line {} committed `{}`, now `{}`",
+        a.len(),
+        b.len(),
+        line + 1,
+        a.get(line).unwrap_or(&"(none)"),
+        b.get(line).unwrap_or(&"(none)")
+    )
 }
