@@ -25,8 +25,8 @@ use crate::actor::{spawn, Node};
 use crate::channels::{ARM_VELOCITY_CMD, SELF_EVIDENCE};
 use crate::config::Config;
 use crate::contingency::ContingencyModel;
-use crate::evidence::{Reason, Verdict};
 use crate::edge::sim::{Barrier, ClockMode, SimNodeConfig, SimNodeError, SimNodeReport};
+use crate::evidence::{Reason, Verdict};
 
 /// The actors that run the algorithms (the simulator and the recorder are their own loops).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -243,7 +243,9 @@ impl TrialOutcome {
 
     /// Why the verdict is what it is; `None`: undecided.
     pub fn reason(&self) -> Option<Reason> {
-        self.evidence.as_ref().and_then(|e| reason_of(e.reason_code))
+        self.evidence
+            .as_ref()
+            .and_then(|e| reason_of(e.reason_code))
     }
 
     /// Seconds from the first observation to the verdict, if decided.
