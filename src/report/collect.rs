@@ -36,6 +36,8 @@ struct Row {
     s_v: Option<[f64; 2]>,
     g: Option<[f64; 2]>,
     p_cont: f64,
+    p_classifier: f64,
+    p_timing: Option<f64>,
     bbox: Option<[i32; 4]>,
 }
 
@@ -117,7 +119,10 @@ impl Collector {
             }
             CONTINGENCY => {
                 let c = Contingency::decode(data).ok()?;
-                s.rows.entry(c.header.seq).or_default().p_cont = c.p_contingent;
+                let row = s.rows.entry(c.header.seq).or_default();
+                row.p_cont = c.p_contingent;
+                row.p_classifier = c.p_classifier;
+                row.p_timing = c.has_timing.then_some(c.p_timing);
             }
             VISUAL_FEATURES => {
                 let v = VisualFeatures::decode(data).ok()?;
@@ -187,6 +192,8 @@ impl Collector {
                     p_self,
                     p_norm,
                     p_cont: r.p_cont,
+                    p_classifier: r.p_classifier,
+                    p_timing: r.p_timing,
                     s_v: r.s_v,
                     g: r.g,
                 })

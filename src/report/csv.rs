@@ -8,7 +8,7 @@ use std::path::Path;
 use super::trace::FrameRow;
 
 /// The header row.
-pub const HEADER: &str = "t_s,phase,e_p_rad,e_v,p_self,p_norm,p_cont,s_v_x,s_v_y,g_x,g_y";
+pub const HEADER: &str = "t_s,phase,e_p_rad,e_v,p_self,p_norm,p_cont,p_classifier,p_timing,s_v_x,s_v_y,g_x,g_y";
 
 fn cell(out: &mut String, v: Option<f64>) {
     out.push(',');
@@ -30,6 +30,8 @@ pub fn frames_csv(rows: &[FrameRow]) -> String {
             Some(r.p_self),
             Some(r.p_norm),
             Some(r.p_cont),
+            Some(r.p_classifier),
+            r.p_timing,
         ] {
             cell(&mut out, v);
         }
@@ -63,6 +65,8 @@ mod tests {
                 p_self: 0.5,
                 p_norm: 0.0,
                 p_cont: 0.25,
+                p_classifier: 0.25,
+                p_timing: None,
                 s_v: Some([0.5, 0.75]),
                 g: None,
             },
@@ -74,6 +78,8 @@ mod tests {
                 p_self: 0.875,
                 p_norm: 1.0,
                 p_cont: 1.0,
+                p_classifier: 1.0,
+                p_timing: Some(1.0),
                 s_v: None,
                 g: Some([0.25, 0.5]),
             },
@@ -81,8 +87,8 @@ mod tests {
         let text = frames_csv(&rows);
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines[0], HEADER);
-        assert_eq!(lines[1], "0,collecting,0.01,,0.5,0,0.25,0.5,0.75,,");
-        assert_eq!(lines[2], "1.5,accumulating,0,0.125,0.875,1,1,,,0.25,0.5");
+        assert_eq!(lines[1], "0,collecting,0.01,,0.5,0,0.25,0.25,,0.5,0.75,,");
+        assert_eq!(lines[2], "1.5,accumulating,0,0.125,0.875,1,1,1,1,,,0.25,0.5");
         for l in &lines {
             assert_eq!(l.matches(',').count(), HEADER.matches(',').count());
         }

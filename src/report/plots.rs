@@ -49,6 +49,8 @@ const C_EV: RGBColor = RGBColor(255, 127, 14);
 const C_PSELF: RGBColor = RGBColor(31, 119, 180);
 const C_PNORM: RGBColor = RGBColor(127, 127, 127);
 const C_PCONT: RGBColor = RGBColor(148, 103, 189);
+const C_PTIMING: RGBColor = RGBColor(44, 160, 44);
+const C_PCLASS: RGBColor = RGBColor(140, 140, 140);
 const C_SAMPLE: RGBColor = RGBColor(31, 119, 180);
 const C_G: RGBColor = RGBColor(214, 39, 40);
 const C_SELF: RGBColor = RGBColor(44, 160, 44);
@@ -703,12 +705,18 @@ fn contingency_figure(
     let (plot, side) = with_legend(&body);
     let mut chart = time_chart(
         &plot,
-        "output of the contingency classifier, one value per camera frame",
+        "the classifier's p, the timing cue's p and their product, one value per camera frame",
         x,
         (0.0, 1.02),
         "p(contingent)",
         &ctx,
     )?;
+    for run in runs(fr.iter().map(|f| (f.t, Some(f.p_classifier)))) {
+        chart.draw_series(LineSeries::new(run, C_PCLASS.mix(0.6).stroke_width(1)))?;
+    }
+    for run in runs(fr.iter().map(|f| (f.t, f.p_timing))) {
+        chart.draw_series(LineSeries::new(run, C_PTIMING.stroke_width(2)))?;
+    }
     for run in runs(fr.iter().map(|f| (f.t, Some(f.p_cont)))) {
         chart.draw_series(LineSeries::new(run, C_PCONT.mix(0.7).stroke_width(1)))?;
     }
@@ -732,9 +740,14 @@ fn contingency_figure(
         (n > 0).then(|| 100.0 * k as f64 / n as f64)
     };
     let mut e = vec![
+        (Mark::Line(C_PCLASS, 1), "the classifier's p".to_string()),
+        (
+            Mark::Line(C_PTIMING, 2),
+            "p_timing: moves with me, within a frame".to_string(),
+        ),
         (
             Mark::Dot(C_PCONT),
-            "p(contingent) (filled: > δ)".to_string(),
+            "p(contingent), their product (filled: > δ)".to_string(),
         ),
         (
             Mark::Dashed(BLACK),
@@ -1174,6 +1187,8 @@ mod tests {
                     p_self: p,
                     p_norm: (p + 0.1 * (t * 5.0).sin()).clamp(0.0, 1.0),
                     p_cont: 0.5 + 0.45 * (t * 1.3).sin(),
+                    p_classifier: 0.5 + 0.45 * (t * 1.3).sin(),
+                    p_timing: Some(0.9),
                     s_v: (t >= 1.0).then_some([0.5, 0.4]),
                     g: trained.then_some([0.52, 0.41]),
                 }

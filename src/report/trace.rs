@@ -23,8 +23,13 @@ pub struct FrameRow {
     pub p_self: f64,
     /// p_norm, the normalised accumulated log-evidence.
     pub p_norm: f64,
-    /// The contingency classifier's p(contingent) at this frame.
+    /// p(contingent) at this frame: what the evidence uses (the classifier's p times the
+    /// timing cue's).
     pub p_cont: f64,
+    /// The classifier's p alone (Sec. 2.3.3).
+    pub p_classifier: f64,
+    /// The timing cue's P(the seen motion moves with mine); `None` while its window is short.
+    pub p_timing: Option<f64>,
     /// s_v: the largest moving blob's centroid, normalised 0..1; `None` when nothing moves.
     pub s_v: Option<[f64; 2]>,
     /// g(mu), normalised 0..1; `None` before a forward model exists.
