@@ -10,7 +10,7 @@ use actors::channels::{ARM_VELOCITY_CMD, CAMERA_RGB, JOINT_STATE, SIM_TRUTH};
 use actors::edge::command::arm_command;
 use actors::edge::sim::{run, ClockMode, SimNodeConfig, SimNodeReport};
 use bus::conformance::collect;
-use bus::{BusExt, ChannelStats, InprocBus, Subscription};
+use bus::{Bus, BusExt, ChannelStats, InprocBus, Subscription};
 use lcmtypes::selfother::{Header, Image, JointState, SimTruth};
 use lcmtypes::Message;
 use sim::{SceneConfig, SceneKind};
@@ -184,4 +184,43 @@ fn scaled_time_with_the_built_in_wave() {
     );
     assert_eq!((report.frames, report.joint_states), (16, 26));
     assert_eq!(drain(&rx, CAMERA_RGB, 16).len(), 16);
+}
+
+#[test]
+fn lost_frames_are_not_published_nor_waited_for_in_lock_step() {
+    let bus = InprocBus::new("inproc");
+    // The pipeline's stand-in: answers every frame on the barrier channel at once.
+    let out = Arc::clone(&bus);
+    let _answer = bus
+        .subscribe_bytes(
+            CAMERA_RGB,
+            Box::new(move |_: &Arc<str>, data: &[u8]| out.publish("ANSWER", data).unwrap()),
+        )
+        .unwrap();
+    let (_s, rx) = collect(&*bus, "CAMERA_RGB|SIM_TRUTH");
+    let mut c = config(SceneKind::Static, LOCKSTEP, 1.0, true);
+    c.scene.camera.drop_probability = 0.5;
+    let timeout = Duration::from_secs(3);
+    c.barrier = Some(actors::edge::sim::Barrier {
+        channel: "ANSWER".into(),
+        timeout,
+    });
+    let started = std::time::Instant::now();
+    let report = run_on(&bus, c);
+    assert!(started.elapsed() < timeout, "{:?}", started.elapsed());
+    assert_eq!(report.barrier_missing, 0, "{report}");
+    assert_eq!(report.frames + report.frames_dropped, 31);
+    assert!(
+        (8..=23).contains(&report.frames_dropped),
+        "{} of 31 dropped",
+        report.frames_dropped
+    );
+    let msgs = drain(&rx, SIM_TRUTH, 31);
+    let frames: Vec<i64> = msgs
+        .iter()
+        .filter(|m| m.0 == CAMERA_RGB)
+        .map(|m| Image::decode(&m.1).unwrap().header.seq)
+        .collect();
+    assert_eq!(frames.len() as u64, report.frames);
+    assert!(frames.windows(2).any(|w| w[1] > w[0] + 1), "gaps in {frames:?}");
 }

@@ -21,7 +21,8 @@ pub enum SceneKind {
     /// A person in front imitating our waving with a reaction delay and minimum-jerk strokes.
     #[serde(rename = "human")]
     Human,
-    /// A second TIAGo copying our arm with zero delay (the paper's perfect synchrony).
+    /// A second TIAGo copying our arm, by default with zero delay (the paper's perfect
+    /// synchrony; `other.copy_delay_s` delays it).
     #[serde(rename = "sync")]
     Sync,
     /// A room in which nothing in view moves.
@@ -219,6 +220,9 @@ pub struct CameraConfig {
     pub flicker: f64,
     /// Frequency of the flicker's periodic part, Hz (mains lights alias to a few Hz).
     pub flicker_hz: f64,
+    /// Probability that a rendered frame is lost on its way (not published as `CAMERA_RGB`),
+    /// drawn per frame from the seed's `camera-drop` stream (0 = none).
+    pub drop_probability: f64,
 }
 
 impl Default for CameraConfig {
@@ -228,6 +232,7 @@ impl Default for CameraConfig {
             noise_sigma: 1.5,
             flicker: 0.0,
             flicker_hz: 7.0,
+            drop_probability: 0.0,
         }
     }
 }
@@ -313,6 +318,10 @@ pub struct OtherRobotConfig {
     /// Deviation from facing ours exactly, degrees.
     pub yaw_deg: [f64; 2],
     pub torso: [f64; 2],
+    /// Scene `sync`: the other arm is ours as it was this long ago, s (rounded to whole
+    /// physics ticks; until that much time has passed it holds our initial arm). 0 copies
+    /// our arm on the same tick.
+    pub copy_delay_s: f64,
 }
 
 impl Default for OtherRobotConfig {
@@ -322,9 +331,13 @@ impl Default for OtherRobotConfig {
             lateral: [-0.2, 0.2],
             yaw_deg: [-10.0, 10.0],
             torso: [0.10, 0.25],
+            copy_delay_s: 0.0,
         }
     }
 }
+
+/// The longest `other.copy_delay_s` (the history it needs is kept per physics tick).
+pub const MAX_COPY_DELAY_S: f64 = 10.0;
 
 /// The person imitating our waving (scene `human`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -455,6 +468,10 @@ impl SceneConfig {
             return Err(err("camera.flicker", "must be at most 0.5"));
         }
         non_negative("camera.flicker_hz", c.flicker_hz)?;
+        non_negative("camera.drop_probability", c.drop_probability)?;
+        if c.drop_probability > 1.0 {
+            return Err(err("camera.drop_probability", "must be at most 1"));
+        }
         let rm = &self.room;
         for v in [rm.back, rm.front, rm.half_width, rm.height] {
             finite("room", v)?;
@@ -501,6 +518,13 @@ impl SceneConfig {
         range("other.torso", o.torso, 0.0)?;
         if o.torso[1] > 0.35 {
             return Err(err("other.torso", "must lie within the lift's 0–0.35 m"));
+        }
+        non_negative("other.copy_delay_s", o.copy_delay_s)?;
+        if o.copy_delay_s > MAX_COPY_DELAY_S {
+            return Err(ConfigError {
+                field: "other.copy_delay_s",
+                reason: format!("must be at most {MAX_COPY_DELAY_S} s"),
+            });
         }
         let h = &self.human;
         range("human.distance", h.distance, 0.6)?;

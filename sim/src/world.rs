@@ -41,6 +41,9 @@ pub struct Sim {
     dynamics: Vec<Primitive>,
     hands: Vec<HandRef>,
     truth: Truth,
+    /// Draws whether each rendered frame is lost (`camera.drop_probability`).
+    drops: Rng,
+    dropped: bool,
 }
 
 /// Whether a clock of `hz` ticks between physics ticks `tick − 1` and `tick`.
@@ -81,6 +84,7 @@ impl Sim {
             config.seed,
         );
         let truth = Truth::new(config.scene.name(), config.seed, scene.mirror.as_ref());
+        let drops = Rng::stream(config.seed, "camera-drop");
         Ok(Self {
             config,
             intrinsics,
@@ -94,6 +98,8 @@ impl Sim {
             dynamics: Vec::new(),
             hands: Vec::new(),
             truth,
+            drops,
+            dropped: false,
         })
     }
 
@@ -203,7 +209,17 @@ impl Sim {
             self.scene.mirror.as_ref(),
         );
         self.frame += 1;
+        let p = self.config.camera.drop_probability;
+        self.dropped = p > 0.0 && self.drops.chance(p);
         self.renderer.image()
+    }
+
+    /// Whether the last frame rendered is lost on its way (`camera.drop_probability`, drawn
+    /// per frame from the seed): the camera took it — its truth is filled, the next frame's
+    /// noise and flow are what they would be without the loss — but it is not to be
+    /// published.
+    pub fn frame_dropped(&self) -> bool {
+        self.dropped
     }
 
     /// The last frame rendered.

@@ -190,3 +190,56 @@ fn joint_states_at_50_hz_and_frames_at_30_hz() {
     assert_eq!((joints, frames), (50, 30));
     assert_eq!(sim.utime(), 1_000_000);
 }
+
+/// The `sync` robot's hand in the image, frame by frame, copying `delay_s` late.
+fn sync_hand_pixels(delay_s: f64, frames: usize) -> Vec<[f64; 2]> {
+    let mut c = SceneConfig::new(SceneKind::Sync, 2);
+    c.other.copy_delay_s = delay_s;
+    let mut sim = Sim::new(c).unwrap();
+    (0..frames)
+        .map(|_| {
+            sim.next_wave_frame();
+            let hand = sim.truth().hands.iter().find(|h| h.agent == "sync");
+            hand.expect("the sync hand").pixel
+        })
+        .collect()
+}
+
+#[test]
+fn a_delayed_copy_shows_our_arm_as_it_was_the_delay_ago() {
+    // 0.2 s is 6 frames (30 physics ticks): frame k shows what the undelayed copy showed
+    // at frame k − 6; before that, our initial arm.
+    let (now, late) = (sync_hand_pixels(0.0, 24), sync_hand_pixels(0.2, 24));
+    for k in 0..24 {
+        assert_eq!(late[k], now[k.saturating_sub(6)], "frame {k}");
+    }
+    assert_ne!(now[0], now[18], "the arm moved");
+    // The default is no delay.
+    assert_eq!(SceneConfig::new(SceneKind::Sync, 2).other.copy_delay_s, 0.0);
+}
+
+/// Which of `frames` frames of seed `seed` the camera loses with probability `p`.
+fn dropped(seed: u64, p: f64, frames: usize) -> Vec<bool> {
+    let mut c = SceneConfig::new(SceneKind::Static, seed);
+    c.camera.drop_probability = p;
+    let mut sim = Sim::new(c).unwrap();
+    (0..frames)
+        .map(|_| {
+            sim.next_wave_frame();
+            sim.frame_dropped()
+        })
+        .collect()
+}
+
+#[test]
+fn frames_are_dropped_by_seed_at_the_configured_rate() {
+    let a = dropped(1, 0.3, 150);
+    let fraction = a.iter().filter(|&&d| d).count() as f64 / a.len() as f64;
+    assert!((0.2..0.4).contains(&fraction), "{fraction}");
+    assert_eq!(dropped(1, 0.3, 40), a[..40], "the same seed drops the same frames");
+    assert_ne!(dropped(2, 0.3, 40), a[..40]);
+    assert!(dropped(1, 0.0, 20).iter().all(|&d| !d));
+    let mut c = SceneConfig::default();
+    c.camera.drop_probability = 1.5;
+    assert_eq!(c.validate().unwrap_err().field, "camera.drop_probability");
+}

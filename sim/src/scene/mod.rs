@@ -193,7 +193,7 @@ impl Scene {
                 Other::Robot(r) => {
                     let (primitives, point) = r.arm(out);
                     let agent = match r.drive {
-                        robot::Drive::Copy => Agent::Sync,
+                        robot::Drive::Copy { .. } => Agent::Sync,
                         robot::Drive::Wave { .. } => Agent::Robot,
                     };
                     hands.push(HandRef {

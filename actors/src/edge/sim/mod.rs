@@ -18,6 +18,10 @@
 //! (`SELF_EVIDENCE`, the last stage), so every stage sees frame n before the world moves on,
 //! however long a stage takes (training the forward model). A barrier that does not open in
 //! time is counted and the run goes on.
+//!
+//! A frame the scene's camera loses (`camera.drop_probability`, [`Sim::frame_dropped`]) is
+//! rendered but not published on `CAMERA_RGB` (its `SIM_TRUTH` still is: a recording shows
+//! which frames were lost), and the barrier does not wait for it: nobody will answer it.
 
 pub mod clock;
 
@@ -98,7 +102,10 @@ pub enum SimNodeError {
 pub struct SimNodeReport {
     pub physics_ticks: u64,
     pub joint_states: u64,
+    /// Camera frames published.
     pub frames: u64,
+    /// Camera frames rendered but lost (`camera.drop_probability`): not published.
+    pub frames_dropped: u64,
     pub commands_applied: u64,
     /// Lock-step: control ticks whose command did not come in time.
     pub commands_missing: u64,
@@ -118,11 +125,13 @@ impl std::fmt::Display for SimNodeReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} physics ticks, {} joint states, {} frames; commands applied {}, missing {}, \
-             stale {}, rejected {}, values clamped {}, decode errors {}, frames unanswered {}",
+            "{} physics ticks, {} joint states, {} frames (dropped {}); commands applied {}, \
+             missing {}, stale {}, rejected {}, values clamped {}, decode errors {}, frames \
+             unanswered {}",
             self.physics_ticks,
             self.joint_states,
             self.frames,
+            self.frames_dropped,
             self.commands_applied,
             self.commands_missing,
             self.commands_stale,
@@ -253,8 +262,7 @@ impl Node<'_> {
         let status_every = self.sim.config().rates.physics_hz.round().max(1.0) as u64;
         let mut due = self.sim.initial_tick();
         loop {
-            if due.camera {
-                self.publish_frame()?;
+            if due.camera && self.publish_frame()? {
                 self.await_barrier();
             }
             if due.joint_state {
@@ -273,18 +281,25 @@ impl Node<'_> {
         }
     }
 
-    fn publish_frame(&mut self) -> Result<(), BusError> {
+    /// Renders the frame due and publishes it (and its truth); `false`: the camera lost it,
+    /// only its truth went out.
+    fn publish_frame(&mut self) -> Result<bool, BusError> {
         let seq = self.sim.frames_rendered() as i64;
         self.sim.render();
         let header = self.header(seq);
-        self.bus
-            .publish_msg(CAMERA_RGB, &self.sim.image().to_lcm(header.clone()))?;
+        let published = !self.sim.frame_dropped();
+        if published {
+            self.bus
+                .publish_msg(CAMERA_RGB, &self.sim.image().to_lcm(header.clone()))?;
+            self.stats.published(CAMERA_RGB);
+            self.report.frames += 1;
+        } else {
+            self.report.frames_dropped += 1;
+        }
         self.bus
             .publish_msg(SIM_TRUTH, &self.sim.truth().to_lcm(header))?;
-        self.stats.published(CAMERA_RGB);
         self.stats.published(SIM_TRUTH);
-        self.report.frames += 1;
-        Ok(())
+        Ok(published)
     }
 
     /// Whether the verdict came long enough ago.
@@ -424,7 +439,7 @@ impl Node<'_> {
                 dropped: &[(ARM_VELOCITY_CMD, r.commands_rejected + r.commands_stale)],
                 detail: format!(
                     "scene {} seed {}; commands applied {} missing {} stale {} rejected {}; \
-                     dead-man stops {}; {:.1} s of sim time in {:.1} s",
+                     dead-man stops {}; frames dropped {}; {:.1} s of sim time in {:.1} s",
                     self.sim.config().scene.name(),
                     self.sim.config().seed,
                     r.commands_applied,
@@ -432,6 +447,7 @@ impl Node<'_> {
                     r.commands_stale,
                     r.commands_rejected,
                     self.deadman.fired(),
+                    r.frames_dropped,
                     self.sim.time(),
                     self.started.elapsed().as_secs_f64(),
                 ),
