@@ -222,5 +222,8 @@ fn lost_frames_are_not_published_nor_waited_for_in_lock_step() {
         .map(|m| Image::decode(&m.1).unwrap().header.seq)
         .collect();
     assert_eq!(frames.len() as u64, report.frames);
-    assert!(frames.windows(2).any(|w| w[1] > w[0] + 1), "gaps in {frames:?}");
+    assert!(
+        frames.windows(2).any(|w| w[1] > w[0] + 1),
+        "gaps in {frames:?}"
+    );
 }

@@ -236,7 +236,11 @@ fn frames_are_dropped_by_seed_at_the_configured_rate() {
     let a = dropped(1, 0.3, 150);
     let fraction = a.iter().filter(|&&d| d).count() as f64 / a.len() as f64;
     assert!((0.2..0.4).contains(&fraction), "{fraction}");
-    assert_eq!(dropped(1, 0.3, 40), a[..40], "the same seed drops the same frames");
+    assert_eq!(
+        dropped(1, 0.3, 40),
+        a[..40],
+        "the same seed drops the same frames"
+    );
     assert_ne!(dropped(2, 0.3, 40), a[..40]);
     assert!(dropped(1, 0.0, 20).iter().all(|&d| !d));
     let mut c = SceneConfig::default();

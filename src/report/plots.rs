@@ -40,25 +40,25 @@ const SHEET_GAP: u32 = 10;
 const SHEET_CAPTION: u32 = 26;
 const SHEET_TITLE: u32 = 64;
 const SHEET_LEGEND: u32 = 40;
-const TITLE_BAND: u32 = 70;
+pub(crate) const TITLE_BAND: u32 = 70;
 const LEGEND_WIDTH: u32 = 300;
 
 // Colours (matplotlib's tab10, so the figures read like the usual Python ones).
 const C_EP: RGBColor = RGBColor(31, 119, 180);
 const C_EV: RGBColor = RGBColor(255, 127, 14);
-const C_PSELF: RGBColor = RGBColor(31, 119, 180);
+pub(crate) const C_PSELF: RGBColor = RGBColor(31, 119, 180);
 const C_PNORM: RGBColor = RGBColor(127, 127, 127);
 const C_PCONT: RGBColor = RGBColor(148, 103, 189);
 const C_SAMPLE: RGBColor = RGBColor(31, 119, 180);
 const C_G: RGBColor = RGBColor(214, 39, 40);
-const C_SELF: RGBColor = RGBColor(44, 160, 44);
-const C_OTHER: RGBColor = RGBColor(214, 39, 40);
-const C_UNDECIDED: RGBColor = RGBColor(90, 90, 90);
+pub(crate) const C_SELF: RGBColor = RGBColor(44, 160, 44);
+pub(crate) const C_OTHER: RGBColor = RGBColor(214, 39, 40);
+pub(crate) const C_UNDECIDED: RGBColor = RGBColor(90, 90, 90);
 const C_COLLECT: RGBColor = RGBColor(255, 221, 140);
 const C_TRAIN: RGBColor = RGBColor(255, 170, 120);
 const C_GRID_LIGHT: RGBColor = RGBColor(238, 238, 238);
 const C_GRID_BOLD: RGBColor = RGBColor(210, 210, 210);
-const C_TEXT_SOFT: RGBColor = RGBColor(90, 90, 90);
+pub(crate) const C_TEXT_SOFT: RGBColor = RGBColor(90, 90, 90);
 const C_BBOX: RGBColor = RGBColor(255, 214, 0);
 const C_SV_MARK: RGBColor = RGBColor(0, 229, 255);
 const C_G_MARK: RGBColor = RGBColor(255, 0, 255);
@@ -141,11 +141,7 @@ pub fn write_all(
     th: &Thresholds,
 ) -> Result<Vec<PathBuf>, PlotError> {
     check_snapshots(&trace.snapshots)?;
-    register()?;
-    std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    prepare(dir)?;
     let mut out = Vec::with_capacity(4);
     let figures: [(&str, (u32, u32), Painter); 4] = [
         ("fig6_evidence.png", EVIDENCE_SIZE, evidence_figure),
@@ -180,8 +176,8 @@ pub fn sheet_size(n: usize) -> (u32, u32) {
     (w, h)
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
-type Chart<'a, 'b> =
+pub(crate) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+pub(crate) type Chart<'a, 'b> =
     ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 type Painter = fn(&Area<'_>, &TrialTrace, &Thresholds) -> Result<(), PlotError>;
 
@@ -197,8 +193,17 @@ fn register() -> Result<(), PlotError> {
     }
 }
 
+/// Registers the font and creates `dir` (and its parents) for figures.
+pub(crate) fn prepare(dir: &Path) -> Result<(), PlotError> {
+    register()?;
+    std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
+
 /// Draws with `paint` on a white `size` canvas and returns its rgb8 pixels.
-fn render(
+pub(crate) fn render(
     size: (u32, u32),
     paint: impl FnOnce(&Area<'_>) -> Result<(), PlotError>,
 ) -> Result<Vec<u8>, PlotError> {
@@ -212,7 +217,7 @@ fn render(
     Ok(buf)
 }
 
-fn write_png(path: &Path, size: (u32, u32), rgb: &[u8]) -> Result<(), PlotError> {
+pub(crate) fn write_png(path: &Path, size: (u32, u32), rgb: &[u8]) -> Result<(), PlotError> {
     let io = |source| PlotError::Io {
         path: path.to_path_buf(),
         source,
@@ -293,7 +298,7 @@ fn verdict_time(trace: &TrialTrace) -> Option<f64> {
 }
 
 /// Splits (t, value) into runs of finite points, breaking where the value is missing.
-fn runs(points: impl Iterator<Item = (f64, Option<f64>)>) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn runs(points: impl Iterator<Item = (f64, Option<f64>)>) -> Vec<Vec<(f64, f64)>> {
     let mut out: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
     for (t, v) in points {
         match v {
@@ -329,7 +334,7 @@ fn time_range(frames: &[FrameRow]) -> (f64, f64) {
 }
 
 /// 0 to the largest finite value (and `floor`) plus a margin.
-fn upper(values: impl Iterator<Item = f64>, floor: f64) -> f64 {
+pub(crate) fn upper(values: impl Iterator<Item = f64>, floor: f64) -> f64 {
     let m = values.filter(|v| v.is_finite()).fold(floor, f64::max);
     if m > 0.0 {
         m * 1.08
@@ -338,7 +343,7 @@ fn upper(values: impl Iterator<Item = f64>, floor: f64) -> f64 {
     }
 }
 
-fn verdict_colour(verdict: &str) -> RGBColor {
+pub(crate) fn verdict_colour(verdict: &str) -> RGBColor {
     match verdict {
         "self" => C_SELF,
         "other" => C_OTHER,
@@ -347,7 +352,7 @@ fn verdict_colour(verdict: &str) -> RGBColor {
 }
 
 /// At most `max` characters, with an ellipsis when cut.
-fn clip(s: &str, max: usize) -> String {
+pub(crate) fn clip(s: &str, max: usize) -> String {
     if s.chars().count() <= max {
         s.to_string()
     } else {
@@ -359,12 +364,12 @@ fn clip(s: &str, max: usize) -> String {
 
 // ---------------------------------------------------------------- drawing helpers
 
-fn font(size: u32) -> TextStyle<'static> {
+pub(crate) fn font(size: u32) -> TextStyle<'static> {
     TextStyle::from((FAMILY, size).into_font()).color(&BLACK)
 }
 
 /// The figure's title and a second, softer line under it.
-fn title(root: &Area<'_>, main: &str, sub: &str) -> Result<(), PlotError> {
+pub(crate) fn title(root: &Area<'_>, main: &str, sub: &str) -> Result<(), PlotError> {
     let w = root.dim_in_pixel().0 as i32;
     let centre = Pos::new(HPos::Center, VPos::Top);
     root.draw_text(main, &font(26).pos(centre), (w / 2, 10))?;
@@ -396,7 +401,7 @@ fn trial_line(trace: &TrialTrace) -> String {
 }
 
 /// How a legend entry is drawn.
-enum Mark {
+pub(crate) enum Mark {
     Line(RGBColor, u32),
     Faint(RGBColor),
     Dashed(RGBColor),
@@ -405,7 +410,7 @@ enum Mark {
 }
 
 /// A legend in its own box (beside the plot, never over the data).
-fn legend(area: &Area<'_>, entries: &[(Mark, String)]) -> Result<(), PlotError> {
+pub(crate) fn legend(area: &Area<'_>, entries: &[(Mark, String)]) -> Result<(), PlotError> {
     if entries.is_empty() {
         return Ok(());
     }
@@ -454,9 +459,49 @@ fn legend(area: &Area<'_>, entries: &[(Mark, String)]) -> Result<(), PlotError> 
 }
 
 /// Splits `area` into the plot and a legend column on its right.
-fn with_legend<'a>(area: &Area<'a>) -> (Area<'a>, Area<'a>) {
+pub(crate) fn with_legend<'a>(area: &Area<'a>) -> (Area<'a>, Area<'a>) {
     let w = area.dim_in_pixel().0;
     area.split_horizontally(w.saturating_sub(LEGEND_WIDTH))
+}
+
+/// A panel's axes: ranges, descriptions, how many labels (x, y) and how they read.
+pub(crate) struct Axes<'f> {
+    pub x: (f64, f64),
+    pub y: (f64, f64),
+    pub x_desc: &'f str,
+    pub y_desc: &'f str,
+    pub labels: (usize, usize),
+    pub x_fmt: &'f dyn Fn(&f64) -> String,
+    pub y_fmt: &'f dyn Fn(&f64) -> String,
+}
+
+/// A panel: its caption, the axes and the grid drawn.
+pub(crate) fn panel<'a, 'b>(
+    area: &'a Area<'b>,
+    caption: &str,
+    axes: &Axes<'_>,
+) -> Result<Chart<'a, 'b>, PlotError> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, font(19))
+        .margin(8)
+        .margin_right(16)
+        .x_label_area_size(46)
+        .y_label_area_size(78)
+        .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)?;
+    chart
+        .configure_mesh()
+        .x_desc(axes.x_desc)
+        .y_desc(axes.y_desc)
+        .label_style(font(15))
+        .axis_desc_style(font(17))
+        .light_line_style(C_GRID_LIGHT)
+        .bold_line_style(C_GRID_BOLD)
+        .x_labels(axes.labels.0)
+        .y_labels(axes.labels.1)
+        .x_label_formatter(axes.x_fmt)
+        .y_label_formatter(axes.y_fmt)
+        .draw()?;
+    Ok(chart)
 }
 
 /// A time-series panel: axes, grid, the learning phases shaded, the verdict marked.
@@ -468,26 +513,16 @@ fn time_chart<'a, 'b>(
     y_desc: &str,
     ctx: &TimeContext,
 ) -> Result<Chart<'a, 'b>, PlotError> {
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, font(19))
-        .margin(8)
-        .margin_right(16)
-        .x_label_area_size(46)
-        .y_label_area_size(78)
-        .build_cartesian_2d(x.0..x.1, y.0..y.1)?;
-    chart
-        .configure_mesh()
-        .x_desc("sim time t (s)")
-        .y_desc(y_desc)
-        .label_style(font(15))
-        .axis_desc_style(font(17))
-        .light_line_style(C_GRID_LIGHT)
-        .bold_line_style(C_GRID_BOLD)
-        .x_labels(14)
-        .y_labels(6)
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.2}"))
-        .draw()?;
+    let axes = Axes {
+        x,
+        y,
+        x_desc: "sim time t (s)",
+        y_desc,
+        labels: (14, 6),
+        x_fmt: &|v| format!("{v:.0}"),
+        y_fmt: &|v| format!("{v:.2}"),
+    };
+    let mut chart = panel(area, caption, &axes)?;
     chart.draw_series(ctx.spans.iter().map(|s| {
         let c = if s.phase == TracePhase::Training {
             C_TRAIN
@@ -554,7 +589,7 @@ impl TimeContext {
 }
 
 /// `c` at opacity `a` over white.
-fn blend(c: RGBColor, a: f64) -> RGBColor {
+pub(crate) fn blend(c: RGBColor, a: f64) -> RGBColor {
     let m = |v: u8| (f64::from(v) * a + 255.0 * (1.0 - a)).round() as u8;
     RGBColor(m(c.0), m(c.1), m(c.2))
 }
@@ -575,7 +610,7 @@ fn dashed_h(
 }
 
 /// A note in the middle of an empty plot.
-fn note(area: &Area<'_>, text: &str) -> Result<(), PlotError> {
+pub(crate) fn note(area: &Area<'_>, text: &str) -> Result<(), PlotError> {
     let (w, h) = area.dim_in_pixel();
     area.draw_text(
         text,

@@ -3,11 +3,14 @@
 //! robot, a human, and our extra rows `sync` (a robot copying our arm: the paper's reading
 //! expects "self") and `static` (nothing moves: "other"). Prints the table, each condition's
 //! trials by reason, and writes it as JSON, one record per condition and split, every trial
-//! in it.
+//! in it; with `--plots`, the figures (the decision times per condition; the robustness
+//! suite's curves). A trial that cannot run (its scene cannot be built) is recorded as an
+//! error in its row; the others go on.
 //!
-//! [`suite`]: the conditions and their seeds (the `dev` and `test` splits); [`table`]: rows,
-//! reasons, the table.
+//! [`suite`]: the conditions and their seeds (the `dev` and `test` splits); [`robustness`]:
+//! the robustness sweeps; [`table`]: rows, reasons, the table.
 
+pub mod robustness;
 pub mod suite;
 pub mod table;
 
@@ -46,24 +49,37 @@ impl Splits {
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// `paper` (mirror 10x10, robot 100, human 100, sync 10, static 10) or `smoke` (a few of
-    /// each, for CI).
-    #[arg(long, default_value = "paper", value_parser = ["paper", "smoke"])]
+    /// `paper` (mirror 10x10, robot 100, human 100, sync 10, static 10), `smoke` (a few of
+    /// each, for CI) or `robustness` (sweeps of one scene parameter each, 10 trials per
+    /// value: `delay` of a robot copying our arm 0–1000 ms, `mirror-distance`, `mirror-yaw`,
+    /// `image-noise`, `frame-drop`, `joint-noise`; see --sweep).
+    #[arg(long, default_value = "paper", value_parser = ["paper", "smoke", "robustness"])]
     suite: String,
+    /// Robustness suite only: run just this sweep (repeat for more) [default: all].
+    #[arg(long, value_name = "NAME", value_parser = robustness::NAMES)]
+    sweep: Vec<String>,
     /// Seeds: `dev` (what defaults may be tuned on), `test` (held out: what the README
     /// reports) or `both`.
     #[arg(long, value_enum, default_value = "test")]
     split: Splits,
-    /// Trials per condition instead of the suite's (the mirror's spread over up to 10
-    /// placements).
+    /// Trials per condition (robustness: per value) instead of the suite's (the mirror's
+    /// spread over up to 10 placements).
     #[arg(long)]
     trials: Option<usize>,
     /// Trials run at once [default: the number of CPUs].
     #[arg(long)]
     jobs: Option<usize>,
-    /// Also write the table as JSON here.
+    /// Also write the table as JSON here: a record per condition (robustness: per sweep and
+    /// value: `condition` is the sweep, `parameter` and `value` the value) and split, each
+    /// with every trial (`results`; a trial that could not run has its `error`).
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
+    /// Write the figures into this directory (created if missing): `decision_times.png` (the
+    /// paper and smoke suites: the time to decision per condition, its ECDF and every trial)
+    /// or `sweep_NAME.png` per sweep (robustness: p(self) and the decision times against
+    /// the swept value, every trial a point).
+    #[arg(long, value_name = "DIR")]
+    plots: Option<PathBuf>,
     #[command(flatten)]
     algorithms: super::config::AlgorithmArgs,
     /// A trial still undecided after this many sim seconds counts as undecided.
@@ -71,27 +87,43 @@ pub struct Args {
     max_duration: f64,
 }
 
+/// Runs one trial; one that cannot run (its scene cannot be built, the pipeline fails) is a
+/// result with its error.
 fn run_one(
     job: &Job,
     c: &Condition,
     config: &Config,
     contingency: &ContingencyModel,
     max_duration: f64,
-) -> anyhow::Result<TrialResult> {
+) -> TrialResult {
+    let started = Instant::now();
     let mut spec = TrialSpec::new(c.scene_config(job.scene_seed), job.seed, contingency.clone());
     spec.settings.config = config.clone();
     spec.max_duration_s = max_duration;
-    let out = run_trial(&spec, None)
-        .with_context(|| format!("{} trial, scene seed {}", c.name, job.scene_seed))?;
-    Ok(TrialResult {
+    let mut result = TrialResult {
         scene_seed: job.scene_seed,
         seed: job.seed,
-        verdict: out.verdict(),
-        reason: out.reason(),
-        time_to_decision_s: out.time_to_decision_s(),
-        wall_s: out.wall_s,
-        sim_s: out.sim_time_s,
-    })
+        verdict: None,
+        reason: None,
+        time_to_decision_s: None,
+        wall_s: 0.0,
+        sim_s: 0.0,
+        error: None,
+    };
+    match run_trial(&spec, None) {
+        Ok(out) => {
+            result.verdict = out.verdict();
+            result.reason = out.reason();
+            result.time_to_decision_s = out.time_to_decision_s();
+            result.wall_s = out.wall_s;
+            result.sim_s = out.sim_time_s;
+        }
+        Err(e) => {
+            result.wall_s = started.elapsed().as_secs_f64();
+            result.error = Some(e.to_string());
+        }
+    }
+    result
 }
 
 /// Every trial of `conditions` on each of `splits`, `jobs_n` at a time, with a progress bar;
@@ -161,12 +193,9 @@ pub fn run_suite(
     drop(tx);
     let mut results: Vec<Vec<TrialResult>> = vec![Vec::new(); groups.len()];
     for (group, r) in rx {
-        let r = r?;
-        let name = &conditions[groups[group].1].name;
-        bar.set_message(format!(
-            "last: {name} {}",
-            actors::evidence::Verdict::name_of(r.verdict)
-        ));
+        let c = &conditions[groups[group].1];
+        let value = c.tweak.map_or(String::new(), |t| format!(" {}={}", t.parameter, t.value));
+        bar.set_message(format!("last: {}{value} {}", c.name, r.verdict_name()));
         bar.inc(1);
         results[group].push(r);
     }
@@ -182,16 +211,28 @@ pub fn run_suite(
     Ok((rows, started.elapsed().as_secs_f64()))
 }
 
-/// Rows of the same condition next to each other (test, then dev).
+/// Rows of the same condition (and swept value) next to each other (test, then dev).
 fn by_condition(mut rows: Vec<Row>, conditions: &[Condition]) -> Vec<Row> {
-    let position = |r: &Row| conditions.iter().position(|c| c.name == r.condition);
+    let position = |r: &Row| {
+        conditions
+            .iter()
+            .position(|c| c.name == r.condition && c.tweak.map(|t| t.value) == r.value)
+    };
     rows.sort_by_key(|r| position(r));
     rows
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
+    let robust = a.suite == "robustness";
+    if !robust && !a.sweep.is_empty() {
+        anyhow::bail!("--sweep picks sweeps of --suite robustness");
+    }
     let (config, contingency) = a.algorithms.load()?;
-    let conditions = suite::paper(a.suite == "smoke", a.trials);
+    let conditions = if robust {
+        robustness::robustness(&a.sweep, a.trials)
+    } else {
+        suite::paper(a.suite == "smoke", a.trials)
+    };
     let (rows, wall) = run_suite(
         &conditions,
         &a.split.list(),
@@ -212,13 +253,24 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         for f in r.failures().take(5) {
             println!(
                 "  {} ({}) not {}: scene seed {} seed {}: {} ({})",
-                r.condition,
+                r.label(),
                 r.split.name(),
                 r.expected.name(),
                 f.scene_seed,
                 f.seed,
-                actors::evidence::Verdict::name_of(f.verdict),
+                f.verdict_name(),
                 table::reason_label(f.reason)
+            );
+        }
+        if let Some(first) = r.errors().next() {
+            println!(
+                "  {} ({}): {} of {} trials did not run, e.g. scene seed {}: {}",
+                r.label(),
+                r.split.name(),
+                r.errors,
+                r.trials,
+                first.scene_seed,
+                first.error.as_deref().unwrap_or_default()
             );
         }
     }
@@ -226,5 +278,69 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let text = serde_json::to_string_pretty(&rows)?;
         std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
     }
+    if let Some(dir) = &a.plots {
+        let written = if robust {
+            crate::report::sweeps::write_sweeps(&rows, dir)?
+        } else {
+            vec![crate::report::sweeps::write_decision_times(
+                &rows,
+                a.max_duration,
+                dir,
+            )?]
+        };
+        for path in written {
+            println!("wrote {}", path.display());
+        }
+    }
+    if trials > 0 && rows.iter().all(|r| r.errors == r.trials) {
+        anyhow::bail!("no trial ran");
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::suite::Tweak;
+    use super::*;
+    use actors::evidence::Verdict;
+    use sim::SceneKind;
+
+    #[test]
+    fn a_trial_that_cannot_run_is_recorded_and_the_others_go_on() {
+        let tweaked = |name, parameter, value, apply| Condition {
+            tweak: Some(Tweak {
+                parameter,
+                value,
+                apply,
+            }),
+            ..Condition::new(name, SceneKind::Mirror, 2, Verdict::SelfAgent)
+        };
+        let conditions = [
+            // No placement keeps the hand 10 000 px inside the image.
+            tweaked("nowhere", "margin_px", 1e4, |c, m| {
+                c.mirror.margin_px = m;
+                c.mirror.max_attempts = 3;
+            }),
+            // Out of the room: the scene's configuration is refused.
+            tweaked("outside", "distance_m", 10.0, |c, d| {
+                c.mirror.distance = [d, d]
+            }),
+            Condition::new("static", SceneKind::Static, 1, Verdict::Other),
+        ];
+        let (rows, _) = run_suite(
+            &conditions,
+            &[Split::Dev],
+            &Config::default(),
+            &ContingencyModel::shipped().unwrap(),
+            Some(1),
+            0.5,
+        )
+        .unwrap();
+        let errors: Vec<(usize, usize)> = rows.iter().map(|r| (r.trials, r.errors)).collect();
+        assert_eq!(errors, [(2, 2), (2, 2), (1, 0)]);
+        let why = |r: &Row| r.results[0].error.clone().unwrap();
+        assert!(why(&rows[0]).contains("no mirror placement"), "{}", why(&rows[0]));
+        assert!(why(&rows[1]).contains("mirror.distance"), "{}", why(&rows[1]));
+        assert_eq!(rows[2].undecided, 1, "the static trial ran (0.5 s: undecided)");
+    }
 }

@@ -8,28 +8,66 @@ use serde::{Serialize, Serializer};
 
 use super::suite::Split;
 
-/// A trial's result.
+/// A trial's result. As JSON, `verdict` and `reason` are names ("undecided" for none, "error"
+/// for a trial that did not run) and `error` says why it did not (null when it ran).
 #[derive(Debug, Clone, Serialize)]
+#[serde(into = "TrialJson")]
 pub struct TrialResult {
     pub scene_seed: u64,
     pub seed: u64,
-    /// `None`: undecided.
-    #[serde(serialize_with = "verdict_name")]
+    /// `None`: undecided (or not run).
     pub verdict: Option<Verdict>,
-    /// `None`: undecided.
-    #[serde(serialize_with = "reason_name")]
+    /// `None`: undecided (or not run).
     pub reason: Option<Reason>,
     pub time_to_decision_s: Option<f64>,
     pub wall_s: f64,
     pub sim_s: f64,
+    /// Why the trial did not run (the scene could not be built: no mirror placement keeps
+    /// the arm visible, a parameter out of range; the pipeline failed); `None`: it ran.
+    pub error: Option<String>,
 }
 
-fn verdict_name<S: Serializer>(v: &Option<Verdict>, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(Verdict::name_of(*v))
+impl TrialResult {
+    /// The verdict's name, "undecided", or "error" when the trial did not run.
+    pub fn verdict_name(&self) -> &'static str {
+        if self.error.is_some() {
+            "error"
+        } else {
+            Verdict::name_of(self.verdict)
+        }
+    }
 }
 
-fn reason_name<S: Serializer>(r: &Option<Reason>, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(reason_label(*r))
+/// How a [`TrialResult`] is written.
+#[derive(Serialize)]
+struct TrialJson {
+    scene_seed: u64,
+    seed: u64,
+    verdict: &'static str,
+    reason: &'static str,
+    time_to_decision_s: Option<f64>,
+    wall_s: f64,
+    sim_s: f64,
+    error: Option<String>,
+}
+
+impl From<TrialResult> for TrialJson {
+    fn from(t: TrialResult) -> Self {
+        TrialJson {
+            verdict: t.verdict_name(),
+            reason: if t.error.is_some() {
+                "error"
+            } else {
+                reason_label(t.reason)
+            },
+            scene_seed: t.scene_seed,
+            seed: t.seed,
+            time_to_decision_s: t.time_to_decision_s,
+            wall_s: t.wall_s,
+            sim_s: t.sim_s,
+            error: t.error,
+        }
+    }
 }
 
 /// A reason's name; "undecided" for none.
@@ -44,6 +82,8 @@ pub struct Row {
     pub split: Split,
     #[serde(serialize_with = "expected_name")]
     pub expected: Verdict,
+    /// The scene the condition runs.
+    pub scene: &'static str,
     /// The swept parameter and its value (robustness suites).
     pub parameter: Option<&'static str>,
     pub value: Option<f64>,
@@ -52,8 +92,10 @@ pub struct Row {
     pub self_: usize,
     pub other: usize,
     pub undecided: usize,
-    /// Trials with the expected verdict / trials, 0..1.
-    pub accuracy: f64,
+    /// Trials that did not run (their `error` says why).
+    pub errors: usize,
+    /// Trials with the expected verdict / trials that ran, 0..1; null when none ran.
+    pub accuracy: Option<f64>,
     /// Over decided trials, sim seconds; null when none decided.
     pub median_time_to_decision_s: Option<f64>,
     pub p90_time_to_decision_s: Option<f64>,
@@ -86,7 +128,13 @@ impl Row {
         mut results: Vec<TrialResult>,
     ) -> Row {
         results.sort_by_key(|t| (t.scene_seed, t.seed));
-        let count = |v: Option<Verdict>| results.iter().filter(|r| r.verdict == v).count();
+        let count = |v: Option<Verdict>| {
+            results
+                .iter()
+                .filter(|r| r.verdict == v && r.error.is_none())
+                .count()
+        };
+        let errors = results.iter().filter(|r| r.error.is_some()).count();
         let mut ttd: Vec<f64> = results
             .iter()
             .filter_map(|r| r.time_to_decision_s)
@@ -95,23 +143,26 @@ impl Row {
         let n = results.len();
         let mut by_reason = BTreeMap::new();
         for r in &results {
-            *by_reason.entry(reason_label(r.reason)).or_insert(0) += 1;
+            let reason = match r.error {
+                Some(_) => "error",
+                None => reason_label(r.reason),
+            };
+            *by_reason.entry(reason).or_insert(0) += 1;
         }
+        let ran = n - errors;
         Row {
             condition: condition.name.clone(),
             split,
             expected: condition.expected,
+            scene: condition.scene.name(),
             parameter: condition.tweak.map(|t| t.parameter),
             value: condition.tweak.map(|t| t.value),
             trials: n,
             self_: count(Some(Verdict::SelfAgent)),
             other: count(Some(Verdict::Other)),
             undecided: count(None),
-            accuracy: if n == 0 {
-                0.0
-            } else {
-                count(Some(condition.expected)) as f64 / n as f64
-            },
+            errors,
+            accuracy: (ran > 0).then(|| count(Some(condition.expected)) as f64 / ran as f64),
             median_time_to_decision_s: quantile(&ttd, 0.5),
             p90_time_to_decision_s: quantile(&ttd, 0.9),
             mean_wall_s: results.iter().map(|r| r.wall_s).sum::<f64>() / n.max(1) as f64,
@@ -120,24 +171,49 @@ impl Row {
         }
     }
 
-    /// The trials that did not end as expected.
+    /// The trials that ran and did not end as expected.
     pub fn failures(&self) -> impl Iterator<Item = &TrialResult> {
         self.results
             .iter()
-            .filter(move |r| r.verdict != Some(self.expected))
+            .filter(move |r| r.error.is_none() && r.verdict != Some(self.expected))
+    }
+
+    /// The trials that did not run.
+    pub fn errors(&self) -> impl Iterator<Item = &TrialResult> {
+        self.results.iter().filter(|r| r.error.is_some())
+    }
+
+    /// The fraction of the trials that ran ending "self"; `None` when none ran.
+    pub fn p_self(&self) -> Option<f64> {
+        let ran = self.trials - self.errors;
+        (ran > 0).then(|| self.self_ as f64 / ran as f64)
+    }
+
+    /// The condition's name, with the swept parameter's value ("delay delay_ms=100").
+    pub fn label(&self) -> String {
+        match (self.parameter, self.value) {
+            (Some(p), Some(v)) => format!("{} {p}={v}", self.condition),
+            _ => self.condition.clone(),
+        }
     }
 }
 
-/// The table as text: a line per row, then each row's trials by reason.
+/// The table as text: a line per row, then each row's trials by reason. An `errors` column
+/// (trials that did not run) is shown when some row has any.
 pub fn table(rows: &[Row]) -> String {
     let secs = |v: Option<f64>| v.map_or("-".to_owned(), |s| format!("{s:.1}"));
-    let name = |r: &Row| match (r.parameter, r.value) {
-        (Some(p), Some(v)) => format!("{} {p} {v}", r.condition),
-        _ => r.condition.clone(),
-    };
+    let name = Row::label;
     let width = rows.iter().map(|r| name(r).len()).max().unwrap_or(0).max(9);
+    let with_errors = rows.iter().any(|r| r.errors > 0);
+    let errors = |v: String| {
+        if with_errors {
+            format!(" {v:>6}")
+        } else {
+            String::new()
+        }
+    };
     let mut out = format!(
-        "{:<width$} {:>8} {:>5} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>8}\n",
+        "{:<width$} {:>8} {:>5} {:>6} {:>6} {:>6} {:>9}{} {:>9} {:>9} {:>8}\n",
         "condition",
         "expected",
         "split",
@@ -145,13 +221,14 @@ pub fn table(rows: &[Row]) -> String {
         "self",
         "other",
         "undecided",
+        errors("errors".into()),
         "accuracy",
         "median s",
         "p90 s"
     );
     for r in rows {
         out.push_str(&format!(
-            "{:<width$} {:>8} {:>5} {:>6} {:>6} {:>6} {:>9} {:>8.1}% {:>9} {:>8}\n",
+            "{:<width$} {:>8} {:>5} {:>6} {:>6} {:>6} {:>9}{} {:>9} {:>9} {:>8}\n",
             name(r),
             r.expected.name(),
             r.split.name(),
@@ -159,7 +236,9 @@ pub fn table(rows: &[Row]) -> String {
             r.self_,
             r.other,
             r.undecided,
-            100.0 * r.accuracy,
+            errors(r.errors.to_string()),
+            r.accuracy
+                .map_or("-".to_owned(), |a| format!("{:.1}%", 100.0 * a)),
             secs(r.median_time_to_decision_s),
             secs(r.p90_time_to_decision_s)
         ));
@@ -182,7 +261,7 @@ pub fn table(rows: &[Row]) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::super::suite::paper;
     use super::*;
 
@@ -197,6 +276,7 @@ mod tests {
             time_to_decision_s: t,
             wall_s: 1.0,
             sim_s: 10.0,
+            error: None,
         };
         let results = vec![
             r(
@@ -214,7 +294,7 @@ mod tests {
         ];
         let row = Row::new(c, Split::Test, results);
         assert_eq!((row.self_, row.other, row.undecided), (2, 1, 1));
-        assert_eq!(row.accuracy, 0.5);
+        assert_eq!(row.accuracy, Some(0.5));
         assert_eq!(row.median_time_to_decision_s, Some(12.0));
         assert_eq!(row.p90_time_to_decision_s, Some(20.0));
         assert_eq!(row.failures().count(), 2);
@@ -239,5 +319,63 @@ mod tests {
         assert_eq!(json["results"][3]["verdict"], "undecided");
         let text = table(&[row]);
         assert!(text.contains("evidence_high 2, fit_error_high 1, undecided 1"), "{text}");
+        assert!(!text.contains("errors"), "no errors column without errors: {text}");
+    }
+
+    /// A trial that ran, ending `verdict`, and one that did not.
+    pub(crate) fn ran(verdict: Option<Verdict>, t: Option<f64>) -> TrialResult {
+        TrialResult {
+            scene_seed: 1,
+            seed: 1,
+            verdict,
+            reason: verdict.map(|_| Reason::EvidenceHigh),
+            time_to_decision_s: t,
+            wall_s: 1.0,
+            sim_s: 10.0,
+            error: None,
+        }
+    }
+
+    pub(crate) fn failed(why: &str) -> TrialResult {
+        TrialResult {
+            error: Some(why.to_owned()),
+            ..ran(None, None)
+        }
+    }
+
+    #[test]
+    fn trials_that_did_not_run_are_errors_not_undecided() {
+        let c = &paper(true, Some(3))[0];
+        let row = Row::new(
+            c,
+            Split::Dev,
+            vec![
+                ran(Some(Verdict::SelfAgent), Some(5.0)),
+                failed("no mirror placement"),
+                ran(None, None),
+            ],
+        );
+        assert_eq!((row.trials, row.errors, row.undecided), (3, 1, 1));
+        assert_eq!(row.accuracy, Some(0.5), "over the trials that ran");
+        assert_eq!(row.p_self(), Some(0.5));
+        assert_eq!(row.failures().count(), 1);
+        assert_eq!(row.errors().count(), 1);
+        assert_eq!(row.by_reason["error"], 1);
+        let json = serde_json::to_value(&row).unwrap();
+        assert_eq!(json["errors"], 1);
+        assert_eq!(json["scene"], "mirror");
+        assert_eq!(json["results"][0]["verdict"], "self");
+        assert_eq!(json["results"][0]["error"], serde_json::Value::Null);
+        let errored = &json["results"][1];
+        assert_eq!(
+            (&errored["verdict"], &errored["reason"], &errored["error"]),
+            (&"error".into(), &"error".into(), &"no mirror placement".into())
+        );
+        let none = Row::new(c, Split::Dev, vec![failed("x"), failed("y")]);
+        assert_eq!((none.accuracy, none.p_self()), (None, None));
+        let text = table(&[row, none]);
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(lines[0].contains(" errors "), "{text}");
+        assert!(lines[2].contains(" 2 ") && lines[2].contains(" - "), "{text}");
     }
 }
