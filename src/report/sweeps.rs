@@ -12,8 +12,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::plots::{
     blend, font, legend, note, panel, prepare, render, runs, title, upper, verdict_colour,
-    with_legend, write_png, Area, Axes, Mark, PlotError, C_OTHER, C_PSELF, C_SELF,
-    C_TEXT_SOFT, C_UNDECIDED, TITLE_BAND,
+    with_legend, write_png, Area, Axes, Mark, PlotError, C_OTHER, C_PSELF, C_SELF, C_TEXT_SOFT,
+    C_UNDECIDED, TITLE_BAND,
 };
 use crate::cli::experiment::robustness::{sweep, Sweep};
 use crate::cli::experiment::suite::Split;
@@ -226,7 +226,12 @@ fn sweep_figure(root: &Area<'_>, s: &Sweep, rows: &[&Row]) -> Result<(), PlotErr
     let expected: Vec<(f64, f64)> = s
         .values
         .iter()
-        .map(|&v| (v, f64::from(u8::from((s.expected)(v) == Verdict::SelfAgent))))
+        .map(|&v| {
+            (
+                v,
+                f64::from(u8::from((s.expected)(v) == Verdict::SelfAgent)),
+            )
+        })
         .collect();
     chart.draw_series(DashedLineSeries::new(
         expected,
@@ -266,7 +271,10 @@ fn sweep_figure(root: &Area<'_>, s: &Sweep, rows: &[&Row]) -> Result<(), PlotErr
         )))?;
     }
     entries.extend([
-        (Mark::Dashed(blend(BLACK, 0.45)), "expected verdict".to_owned()),
+        (
+            Mark::Dashed(blend(BLACK, 0.45)),
+            "expected verdict".to_owned(),
+        ),
         (Mark::Dot(C_SELF), "a trial: self (at 1)".to_owned()),
         (Mark::Dot(C_OTHER), "a trial: other (at 0)".to_owned()),
         (Mark::Dot(C_UNDECIDED), "a trial: undecided (½)".to_owned()),
@@ -318,7 +326,10 @@ fn sweep_figure(root: &Area<'_>, s: &Sweep, rows: &[&Row]) -> Result<(), PlotErr
     entries.extend([
         (Mark::Dot(C_SELF), "a trial ending self".to_owned()),
         (Mark::Dot(C_OTHER), "a trial ending other".to_owned()),
-        (Mark::Fill(WHITE), format!("undecided: {undecided} (no time)")),
+        (
+            Mark::Fill(WHITE),
+            format!("undecided: {undecided} (no time)"),
+        ),
     ]);
     legend(&side, &entries)?;
     if !points.iter().any(|(_, t)| t.time_to_decision_s.is_some()) {
@@ -468,8 +479,17 @@ mod tests {
 
     fn is_png(path: &Path) {
         let bytes = std::fs::read(path).unwrap();
-        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{}", path.display());
-        assert!(bytes.len() > 20_000, "{}: {} bytes", path.display(), bytes.len());
+        assert!(
+            bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+            "{}",
+            path.display()
+        );
+        assert!(
+            bytes.len() > 20_000,
+            "{}: {} bytes",
+            path.display(),
+            bytes.len()
+        );
     }
 
     #[test]
@@ -477,7 +497,11 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("selfother-sweeps-{}", std::process::id()));
         let (me, other) = (Some(Verdict::SelfAgent), Some(Verdict::Other));
         let trials = [
-            vec![ran(me, Some(10.0)), ran(me, Some(12.0)), ran(other, Some(20.0))],
+            vec![
+                ran(me, Some(10.0)),
+                ran(me, Some(12.0)),
+                ran(other, Some(20.0)),
+            ],
             vec![ran(me, Some(15.0)), ran(None, None), failed("no placement")],
             vec![failed("no placement"), failed("no placement")],
             vec![ran(other, Some(20.0)); 3],

@@ -97,7 +97,11 @@ fn run_one(
     max_duration: f64,
 ) -> TrialResult {
     let started = Instant::now();
-    let mut spec = TrialSpec::new(c.scene_config(job.scene_seed), job.seed, contingency.clone());
+    let mut spec = TrialSpec::new(
+        c.scene_config(job.scene_seed),
+        job.seed,
+        contingency.clone(),
+    );
     spec.settings.config = config.clone();
     spec.max_duration_s = max_duration;
     let mut result = TrialResult {
@@ -194,7 +198,9 @@ pub fn run_suite(
     let mut results: Vec<Vec<TrialResult>> = vec![Vec::new(); groups.len()];
     for (group, r) in rx {
         let c = &conditions[groups[group].1];
-        let value = c.tweak.map_or(String::new(), |t| format!(" {}={}", t.parameter, t.value));
+        let value = c
+            .tweak
+            .map_or(String::new(), |t| format!(" {}={}", t.parameter, t.value));
         bar.set_message(format!("last: {}{value} {}", c.name, r.verdict_name()));
         bar.inc(1);
         results[group].push(r);
@@ -339,8 +345,19 @@ mod tests {
         let errors: Vec<(usize, usize)> = rows.iter().map(|r| (r.trials, r.errors)).collect();
         assert_eq!(errors, [(2, 2), (2, 2), (1, 0)]);
         let why = |r: &Row| r.results[0].error.clone().unwrap();
-        assert!(why(&rows[0]).contains("no mirror placement"), "{}", why(&rows[0]));
-        assert!(why(&rows[1]).contains("mirror.distance"), "{}", why(&rows[1]));
-        assert_eq!(rows[2].undecided, 1, "the static trial ran (0.5 s: undecided)");
+        assert!(
+            why(&rows[0]).contains("no mirror placement"),
+            "{}",
+            why(&rows[0])
+        );
+        assert!(
+            why(&rows[1]).contains("mirror.distance"),
+            "{}",
+            why(&rows[1])
+        );
+        assert_eq!(
+            rows[2].undecided, 1,
+            "the static trial ran (0.5 s: undecided)"
+        );
     }
 }

@@ -218,7 +218,11 @@ mod tests {
         assert_eq!(delayed.scene, SceneKind::Sync);
         assert_eq!(delayed.other.copy_delay_s, 0.2);
         let sync = condition("delay", 0.0);
-        assert_eq!(sync.scene_config(7), base(SceneKind::Sync), "0 ms is today's sync");
+        assert_eq!(
+            sync.scene_config(7),
+            base(SceneKind::Sync),
+            "0 ms is today's sync"
+        );
         assert_eq!(sync.expected, Verdict::SelfAgent);
         assert_eq!(condition("delay", 33.0).expected, Verdict::Other);
 
@@ -244,7 +248,9 @@ mod tests {
         );
         for c in robustness(&[], Some(1)) {
             let scene = c.scene_config(3);
-            scene.validate().unwrap_or_else(|e| panic!("{}: {e}", c.name));
+            scene
+                .validate()
+                .unwrap_or_else(|e| panic!("{}: {e}", c.name));
             assert_eq!(scene.seed, 3);
             if c.scene == SceneKind::Mirror {
                 assert_eq!(c.expected, Verdict::SelfAgent);

@@ -299,8 +299,15 @@ pub(crate) mod tests {
         assert_eq!(row.p90_time_to_decision_s, Some(20.0));
         assert_eq!(row.failures().count(), 2);
         assert_eq!(
-            row.by_reason.iter().map(|(k, v)| (*k, *v)).collect::<Vec<_>>(),
-            [("evidence_high", 2), ("fit_error_high", 1), ("undecided", 1)]
+            row.by_reason
+                .iter()
+                .map(|(k, v)| (*k, *v))
+                .collect::<Vec<_>>(),
+            [
+                ("evidence_high", 2),
+                ("fit_error_high", 1),
+                ("undecided", 1)
+            ]
         );
         let json = serde_json::to_value(&row).unwrap();
         for key in [
@@ -318,8 +325,14 @@ pub(crate) mod tests {
         assert_eq!(json["results"][2]["reason"], "fit_error_high");
         assert_eq!(json["results"][3]["verdict"], "undecided");
         let text = table(&[row]);
-        assert!(text.contains("evidence_high 2, fit_error_high 1, undecided 1"), "{text}");
-        assert!(!text.contains("errors"), "no errors column without errors: {text}");
+        assert!(
+            text.contains("evidence_high 2, fit_error_high 1, undecided 1"),
+            "{text}"
+        );
+        assert!(
+            !text.contains("errors"),
+            "no errors column without errors: {text}"
+        );
     }
 
     /// A trial that ran, ending `verdict`, and one that did not.
@@ -369,13 +382,20 @@ pub(crate) mod tests {
         let errored = &json["results"][1];
         assert_eq!(
             (&errored["verdict"], &errored["reason"], &errored["error"]),
-            (&"error".into(), &"error".into(), &"no mirror placement".into())
+            (
+                &"error".into(),
+                &"error".into(),
+                &"no mirror placement".into()
+            )
         );
         let none = Row::new(c, Split::Dev, vec![failed("x"), failed("y")]);
         assert_eq!((none.accuracy, none.p_self()), (None, None));
         let text = table(&[row, none]);
         let lines: Vec<&str> = text.lines().collect();
         assert!(lines[0].contains(" errors "), "{text}");
-        assert!(lines[2].contains(" 2 ") && lines[2].contains(" - "), "{text}");
+        assert!(
+            lines[2].contains(" 2 ") && lines[2].contains(" - "),
+            "{text}"
+        );
     }
 }
