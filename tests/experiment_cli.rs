@@ -2,14 +2,9 @@
 //! few sim seconds: the table names every value, the JSON has every row with its trials, and
 //! the sweep's figure is written.
 
-use std::process::Command;
+mod support;
 
-fn selfother(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_selfother"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use support::run_selfother as selfother;
 
 #[test]
 fn one_sweep_writes_its_table_json_and_figure() {

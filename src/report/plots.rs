@@ -475,6 +475,32 @@ pub(crate) struct Axes<'f> {
     pub y_fmt: &'f dyn Fn(&f64) -> String,
 }
 
+impl<'f> Axes<'f> {
+    /// `x` and `y` described by `desc` (x, y), 12 and 6 labels read by [`tick`].
+    pub fn new(x: (f64, f64), y: (f64, f64), desc: (&'f str, &'f str)) -> Self {
+        Self {
+            x,
+            y,
+            x_desc: desc.0,
+            y_desc: desc.1,
+            labels: (12, 6),
+            x_fmt: &tick,
+            y_fmt: &tick,
+        }
+    }
+}
+
+/// A tick's label: at most three decimals, no trailing zeros.
+pub(crate) fn tick(v: &f64) -> String {
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".to_owned()
+    } else {
+        s.to_owned()
+    }
+}
+
 /// A panel: its caption, the axes and the grid drawn.
 pub(crate) fn panel<'a, 'b>(
     area: &'a Area<'b>,

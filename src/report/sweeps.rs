@@ -11,7 +11,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::plots::{
-    blend, font, legend, note, panel, prepare, render, runs, title, upper, verdict_colour,
+    blend, font, legend, note, panel, prepare, render, runs, tick, title, upper, verdict_colour,
     with_legend, write_png, Area, Axes, Mark, PlotError, C_OTHER, C_PSELF, C_SELF, C_TEXT_SOFT,
     C_UNDECIDED, TITLE_BAND,
 };
@@ -129,17 +129,6 @@ fn offset(i: usize, n: usize, width: f64) -> f64 {
     }
 }
 
-/// A tick's label: at most three decimals, no trailing zeros.
-fn tick(v: &f64) -> String {
-    let s = format!("{v:.3}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".to_owned()
-    } else {
-        s.to_owned()
-    }
-}
-
 /// Where a trial's verdict sits on the p(self) axis: self 1, other 0, undecided ½.
 fn verdict_y(t: &TrialResult) -> f64 {
     match t.verdict {
@@ -209,15 +198,7 @@ fn sweep_figure(root: &Area<'_>, s: &Sweep, rows: &[&Row]) -> Result<(), PlotErr
 
     // (a) p(self).
     let (plot, side) = with_legend(&top);
-    let axes = Axes {
-        x,
-        y: (-0.08, 1.08),
-        x_desc: s.axis,
-        y_desc: "p(self)",
-        labels: (12, 6),
-        x_fmt: &tick,
-        y_fmt: &|v| format!("{v:.1}"),
-    };
+    let axes = Axes::new(x, (-0.08, 1.08), (s.axis, "p(self)"));
     let mut chart = panel(
         &plot,
         "(a) the fraction of trials ending “self”, and every trial's verdict",
@@ -296,7 +277,6 @@ fn sweep_figure(root: &Area<'_>, s: &Sweep, rows: &[&Row]) -> Result<(), PlotErr
     let axes = Axes {
         y: (0.0, upper(times, 1.0)),
         y_desc: "time to decision (s)",
-        y_fmt: &|v| format!("{v:.0}"),
         ..axes
     };
     let mut chart = panel(
@@ -372,13 +352,12 @@ fn decision_figure(root: &Area<'_>, rows: &[Row], max_duration: f64) -> Result<(
     // (a) ECDF.
     let (plot, side) = with_legend(&top);
     let axes = Axes {
-        x: (0.0, x1),
-        y: (0.0, 1.02),
-        x_desc: "time to decision t (s)",
-        y_desc: "fraction decided by t",
         labels: (14, 6),
-        x_fmt: &|v| format!("{v:.0}"),
-        y_fmt: &|v| format!("{v:.1}"),
+        ..Axes::new(
+            (0.0, x1),
+            (0.0, 1.02),
+            ("time to decision t (s)", "fraction decided by t"),
+        )
     };
     let mut chart = panel(
         &plot,

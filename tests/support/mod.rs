@@ -45,6 +45,14 @@ pub fn ros_env(port: u16) -> Vec<(String, String)> {
     ]
 }
 
+/// Runs `selfother ARGS` to its end and returns what it printed.
+pub fn run_selfother(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_selfother"))
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run selfother: {e}"))
+}
+
 /// A child process in its own process group, its stdout and stderr lines collected.
 pub struct Proc {
     pub name: String,
