@@ -11,7 +11,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::plots::{
-    blend, font, legend, note, panel, prepare, render, runs, tick, title, upper, verdict_colour,
+    blend, font, legend, note, panel, prepare, render, runs, title, upper, verdict_colour,
     with_legend, write_png, Area, Axes, Mark, PlotError, C_OTHER, C_PSELF, C_SELF, C_TEXT_SOFT,
     C_UNDECIDED, TITLE_BAND,
 };
@@ -455,6 +455,7 @@ mod tests {
     use crate::cli::experiment::robustness::robustness;
     use crate::cli::experiment::suite::paper;
     use crate::cli::experiment::table::tests::{failed, ran};
+    use crate::report::plots::tick;
 
     fn is_png(path: &Path) {
         let bytes = std::fs::read(path).unwrap();
