@@ -8,7 +8,8 @@ use std::path::Path;
 use super::trace::FrameRow;
 
 /// The header row.
-pub const HEADER: &str = "t_s,phase,e_p_rad,e_v,p_self,p_norm,p_cont,p_classifier,p_timing,s_v_x,s_v_y,g_x,g_y";
+pub const HEADER: &str =
+    "t_s,phase,e_p_rad,e_v,p_self,p_norm,p_cont,p_classifier,p_timing,s_v_x,s_v_y,g_x,g_y";
 
 fn cell(out: &mut String, v: Option<f64>) {
     out.push(',');
@@ -88,7 +89,10 @@ mod tests {
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines[0], HEADER);
         assert_eq!(lines[1], "0,collecting,0.01,,0.5,0,0.25,0.25,,0.5,0.75,,");
-        assert_eq!(lines[2], "1.5,accumulating,0,0.125,0.875,1,1,1,1,,,0.25,0.5");
+        assert_eq!(
+            lines[2],
+            "1.5,accumulating,0,0.125,0.875,1,1,1,1,,,0.25,0.5"
+        );
         for l in &lines {
             assert_eq!(l.matches(',').count(), HEADER.matches(',').count());
         }
