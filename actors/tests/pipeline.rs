@@ -2,7 +2,7 @@
 //! and changes nothing; the same seed gives the same messages; the mirror ends "self", the
 //! other robot and the static room "other"; every actor publishes what `actors::graph` says.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -11,7 +11,7 @@ use actors::contingency::ContingencyModel;
 use actors::evidence::{Reason, Verdict};
 use actors::pipeline::{run_trial, start, ActorKind, Settings, TrialSpec};
 use bus::{Bus, InprocBus};
-use lcmtypes::selfother::{ActorStatus, Header, SelfEvidence};
+use lcmtypes::selfother::{ActorStatus, Contingency, Header, SelfEvidence};
 use lcmtypes::{Message, Reader};
 use sim::{SceneConfig, SceneKind};
 
@@ -25,8 +25,8 @@ fn spec(scene: SceneKind, seed: u64) -> TrialSpec {
 
 /// What a trial published.
 struct Trial {
-    /// Every payload on the channel asked for, in order.
-    messages: Vec<Vec<u8>>,
+    /// Every payload on the channels asked for, in order, by channel.
+    by_channel: BTreeMap<String, Vec<Vec<u8>>>,
     verdict: Option<Verdict>,
     /// Why (`None`: undecided).
     reason: Option<Reason>,
@@ -34,23 +34,34 @@ struct Trial {
     published: BTreeSet<(String, String)>,
 }
 
-fn trial_messages(spec: &TrialSpec, channel: &'static str) -> Trial {
-    let seen = Arc::new(Mutex::new((Vec::new(), BTreeSet::new())));
+impl Trial {
+    /// Every payload on `channel`.
+    fn on(&self, channel: &str) -> &[Vec<u8>] {
+        self.by_channel.get(channel).map_or(&[], |m| m.as_slice())
+    }
+}
+
+fn trial_channels(spec: &TrialSpec, channels: &[&'static str]) -> Trial {
+    let channels = channels.to_vec();
+    let seen = Arc::new(Mutex::new((BTreeMap::new(), BTreeSet::new())));
     let tap = {
         let seen = Arc::clone(&seen);
         Box::new(move |c: &Arc<str>, data: &[u8]| {
             let header = Header::decode_body(&mut Reader::new(&data[8..])).unwrap();
             let mut seen = seen.lock().unwrap();
             seen.1.insert((c.to_string(), header.source));
-            if &**c == channel {
-                seen.0.push(data.to_vec());
+            if channels.contains(&&**c) {
+                seen.0
+                    .entry(c.to_string())
+                    .or_insert_with(Vec::new)
+                    .push(data.to_vec());
             }
         })
     };
     let out = run_trial(spec, Some(tap)).unwrap();
-    let (messages, published) = seen.lock().unwrap().clone();
+    let (by_channel, published) = seen.lock().unwrap().clone();
     Trial {
-        messages,
+        by_channel,
         verdict: out.verdict(),
         reason: out.reason(),
         published,
@@ -61,11 +72,13 @@ fn trial_messages(spec: &TrialSpec, channel: &'static str) -> Trial {
 fn the_same_seed_gives_the_same_messages() {
     let mut s = spec(SceneKind::Mirror, 2);
     s.max_duration_s = 3.0;
-    let a = trial_messages(&s, BELIEF).messages;
-    let b = trial_messages(&s, BELIEF).messages;
+    let a = trial_channels(&s, &[BELIEF]).on(BELIEF).to_vec();
+    let b = trial_channels(&s, &[BELIEF]).on(BELIEF).to_vec();
     assert_eq!(a.len(), 91, "one belief per frame");
     assert!(a == b, "beliefs differ between two runs of the same seed");
-    let e1 = trial_messages(&s, SELF_EVIDENCE).messages;
+    let e1 = trial_channels(&s, &[SELF_EVIDENCE])
+        .on(SELF_EVIDENCE)
+        .to_vec();
     assert_eq!(e1.len(), 91, "one SELF_EVIDENCE per frame");
     for (i, m) in e1.iter().enumerate() {
         assert_eq!(SelfEvidence::decode(m).unwrap().header.seq, i as i64);
@@ -141,10 +154,10 @@ fn garbage_on_every_input_is_counted_and_the_actors_go_on() {
 /// declares for it.
 #[test]
 fn the_mirror_is_self() {
-    let t = trial_messages(&spec(SceneKind::Mirror, 1), SELF_EVIDENCE);
+    let t = trial_channels(&spec(SceneKind::Mirror, 1), &[SELF_EVIDENCE]);
     assert_eq!(t.verdict, Some(Verdict::SelfAgent));
     assert_eq!(t.reason, Some(Reason::EvidenceHigh));
-    let last = SelfEvidence::decode(t.messages.last().unwrap()).unwrap();
+    let last = SelfEvidence::decode(t.on(SELF_EVIDENCE).last().unwrap()).unwrap();
     assert_eq!(
         (last.outcome, last.reason_code),
         (3, SelfEvidence::REASON_EVIDENCE_HIGH)
@@ -159,15 +172,50 @@ fn the_mirror_is_self() {
 
 #[test]
 fn another_robot_is_other() {
-    let t = trial_messages(&spec(SceneKind::Robot, 1), SELF_EVIDENCE);
+    let t = trial_channels(&spec(SceneKind::Robot, 1), &[SELF_EVIDENCE]);
     assert_eq!(t.verdict, Some(Verdict::Other), "{:?}", t.reason);
 }
 
 #[test]
 fn a_static_room_is_other_after_the_collection_timeout() {
-    let t = trial_messages(&spec(SceneKind::Static, 1), SELF_EVIDENCE);
+    let t = trial_channels(&spec(SceneKind::Static, 1), &[SELF_EVIDENCE]);
     assert_eq!(t.verdict, Some(Verdict::Other));
     assert_eq!(t.reason, Some(Reason::NoContingentSamples));
-    let last = SelfEvidence::decode(t.messages.last().unwrap()).unwrap();
+    let last = SelfEvidence::decode(t.on(SELF_EVIDENCE).last().unwrap()).unwrap();
     assert!((last.time_to_decision_s - 20.0).abs() < 0.1, "{last:?}");
+}
+
+/// Two agents at once (the paper's stated limit): the mirror and a person walking past. The
+/// blobs are tracked across frames (`CONTINGENCY.tracks`, each with its own timing cue) and,
+/// once the model predicts, each tracked blob gets its own evidence in `SELF_EVIDENCE.blobs`.
+/// What is asserted is the bookkeeping, not the science: on this scene the reflection is not
+/// yet told from the person (README, "Two agents at once").
+#[test]
+fn with_two_agents_in_view_every_tracked_blob_gets_its_own_evidence() {
+    let mut s = spec(SceneKind::MirrorHuman, 3);
+    s.max_duration_s = 40.0;
+    let t = trial_channels(&s, &[SELF_EVIDENCE, CONTINGENCY]);
+    let tracks: BTreeSet<i32> = t
+        .on(CONTINGENCY)
+        .iter()
+        .flat_map(|m| Contingency::decode(m).unwrap().tracks)
+        .map(|t| t.id)
+        .collect();
+    assert!(
+        tracks.len() >= 2,
+        "the reflection and the person: {tracks:?}"
+    );
+    let last = t
+        .on(SELF_EVIDENCE)
+        .iter()
+        .rev()
+        .map(|m| SelfEvidence::decode(m).unwrap())
+        .find(|e| e.num_blobs > 0)
+        .expect("blobs scored while accumulating");
+    assert!(last.num_blobs >= 2, "{last:?}");
+    for b in &last.blobs {
+        assert!(tracks.contains(&b.id), "blob {} is a track", b.id);
+        assert!((0.0..=1.0).contains(&b.p_self) && b.samples > 0, "{b:?}");
+    }
+    assert!(last.self_blob == 0 || tracks.contains(&last.self_blob));
 }

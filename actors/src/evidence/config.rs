@@ -61,7 +61,9 @@ pub struct EvidenceConfig {
     pub sigma_v_floor: f64,
     /// What L_i scores s_v against. Default `mixture` (README, "Where we depart").
     pub likelihood: Likelihood,
-    /// Which blob is s_v. Default `contingent` (README, "Where we depart").
+    /// Which blob is s_v. Default `largest`, the paper's: on the `dev` split `contingent`
+    /// lost mirror trials (16 of 20 against 18) and sync trials (15 of 20 against 20) — the
+    /// blob tracks split and merge as the arm's blob does (README, "Two agents at once").
     pub blob: BlobChoice,
     /// epsilon: the probability that s_v is not the hand but anything in the image (the
     /// outlier process of [`super::likelihood::with_outliers`]); 0 is the paper's
@@ -148,7 +150,7 @@ impl Default for EvidenceConfig {
             sigma_v: 0.0025,
             sigma_v_floor: 1e-4,
             likelihood: Likelihood::Mixture,
-            blob: BlobChoice::Contingent,
+            blob: BlobChoice::Largest,
             outlier_probability: 0.05,
             p_cont_floor: 1e-6,
             accumulation: Accumulation::LeakyMean,

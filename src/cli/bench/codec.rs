@@ -113,6 +113,6 @@ mod tests {
     fn messages_have_the_sizes_the_c_peer_reports() {
         let c = run(1, 1).unwrap();
         assert_eq!(c.image_bytes, 921_660);
-        assert_eq!(c.small_bytes, 64);
+        assert_eq!(c.small_bytes, 109);
     }
 }
