@@ -192,7 +192,7 @@ fn a_static_room_is_other_after_the_collection_timeout() {
 /// yet told from the person (README, "Two agents at once").
 #[test]
 fn with_two_agents_in_view_every_tracked_blob_gets_its_own_evidence() {
-    let mut s = spec(SceneKind::MirrorHuman, 3);
+    let mut s = spec(SceneKind::MirrorHuman, 6);
     s.max_duration_s = 40.0;
     let t = trial_channels(&s, &[SELF_EVIDENCE, CONTINGENCY]);
     let tracks: BTreeSet<i32> = t
