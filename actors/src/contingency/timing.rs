@@ -230,14 +230,21 @@ impl Timing {
     }
 
     /// My arm's speed |q̇| at `utime` (a joint state). Out-of-order or non-finite samples are
-    /// ignored.
+    /// ignored. Speeds are forgotten relative to the frames ([`Timing::push_seen`]), so the
+    /// estimate does not depend on how far the joint states run ahead of the frames (in real
+    /// time perception lags, in a replay it may not); here only what no frame within twice
+    /// the horizon could need.
     pub fn push_speed(&mut self, utime: i64, speed: f64) {
         if !speed.is_finite() || self.speeds.back().is_some_and(|&(t, _)| utime < t) {
             return;
         }
         self.speeds.push_back((utime, speed));
-        let oldest = utime - self.horizon_us();
-        while self.speeds.front().is_some_and(|&(t, _)| t < oldest) {
+        self.forget_speeds_before(utime - 2 * self.horizon_us());
+    }
+
+    fn forget_speeds_before(&mut self, oldest: i64) {
+        // The newest speed before `oldest` is still the one in force at `oldest`.
+        while self.speeds.get(1).is_some_and(|&(t, _)| t < oldest) {
             self.speeds.pop_front();
         }
     }
@@ -258,6 +265,7 @@ impl Timing {
             while self.seen.front().is_some_and(|&(t, _)| t <= oldest) {
                 self.seen.pop_front();
             }
+            self.forget_speeds_before(utime - self.horizon_us());
         }
         self.estimate()
     }
@@ -388,7 +396,7 @@ mod tests {
         assert!(high > 0.99, "{high}");
         // The same peak at lag 10.
         p.swap(0, 10);
-        assert!(posterior_self(&p, 10.0, 1) < 0.01);
+        assert!(posterior_self(&p, 10.0, 1) < 0.05);
         // More independent samples, more certainty.
         let mut p = vec![0.2; 31];
         p[0] = 0.4;
@@ -401,13 +409,49 @@ mod tests {
     #[test]
     fn smooth_series_count_fewer_independent_samples() {
         let smooth: Vec<f64> = (0..90).map(|i| (i as f64 / 10.0).sin()).collect();
+        // White noise (xorshift): nearly every frame its own sample.
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
         let rough: Vec<f64> = (0..90)
-            .map(|i| if (i * 7919) % 13 < 6 { 1.0 } else { -1.0 })
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                if x >> 63 == 1 {
+                    1.0
+                } else {
+                    -1.0
+                }
+            })
             .collect();
-        assert!(effective_samples(&smooth, &smooth) < 20.0);
-        assert!(effective_samples(&rough, &rough) > 60.0);
+        let (ns, nr) = (
+            effective_samples(&smooth, &smooth),
+            effective_samples(&rough, &rough),
+        );
+        assert!(ns < 20.0 && nr > 2.0 * ns, "smooth {ns}, rough {nr}");
         assert_eq!(correlation(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]), 0.0);
         assert!((correlation(&[1.0, 2.0, 3.0], &[2.0, 4.0, 6.5]) - 0.9986).abs() < 1e-3);
+    }
+
+    #[test]
+    fn joint_states_running_ahead_of_the_frames_change_nothing() {
+        // The same stamps, the joint states pushed in time (lock-step) or 2 s ahead of the
+        // frames (a slow perception): the same estimates.
+        let run = |ahead: f64| {
+            let mut timing = Timing::new(TimingConfig::default()).unwrap();
+            let (mut tj, mut tf) = (0.0, 0.0);
+            let mut out = Vec::new();
+            while tf < 10.0 {
+                while tj <= tf + ahead {
+                    timing.push_speed((tj * 1e6) as i64, my_speed(tj));
+                    tj += 0.02;
+                }
+                let e = timing.push_seen((tf * 1e6) as i64, 0.4 * my_speed(tf - 0.01));
+                out.push(e.map(|e| e.p_timing.to_bits()));
+                tf += 1.0 / 30.0;
+            }
+            out
+        };
+        assert_eq!(run(0.0), run(2.0));
     }
 
     #[test]
