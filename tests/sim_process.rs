@@ -74,7 +74,7 @@ fn the_sim_process_runs_in_lock_step_with_a_remote_controller() {
     assert!(status.success(), "{stderr}");
     assert!(
         stderr.contains(
-            "51 joint states, 31 frames; commands applied 50, missing 0, stale 0, rejected 0"
+            "51 joint states, 31 frames (dropped 0); commands applied 50, missing 0, stale 0, rejected 0"
         ),
         "{stderr}"
     );
