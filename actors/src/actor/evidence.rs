@@ -48,16 +48,14 @@ pub struct EvidenceNode {
     model: Option<Mdn>,
     /// Every tracked blob's evidence, from the start of the accumulation.
     blobs: Option<Blobs>,
-    cfg: EvidenceConfig,
     frames: u64,
 }
 
 impl EvidenceNode {
     pub fn new(cfg: EvidenceConfig) -> Result<Self, EvidenceError> {
         Ok(Self {
-            learning: Learning::new(cfg.clone())?,
+            learning: Learning::new(cfg)?,
             blobs: None,
-            cfg,
             beliefs: BTreeMap::new(),
             contingencies: BTreeMap::new(),
             pending: None,
@@ -127,11 +125,12 @@ impl EvidenceNode {
     /// are rejected (the state stays as it was), so downstream never waits for it.
     fn step(&mut self, b: Belief, c: Contingency, out: &mut Outbox) -> Result<(), NodeError> {
         self.frames += 1;
-        let ticked = observation(&b, &c, self.model.as_ref(), self.cfg.blob).and_then(|o| {
-            let request = self.learning.tick(&o).map_err(NodeError::rejected)?;
-            self.score_blobs(&b, &c, &o);
-            Ok(request)
-        });
+        let ticked = observation(&b, &c, self.model.as_ref(), self.learning.config().blob)
+            .and_then(|o| {
+                let request = self.learning.tick(&o).map_err(NodeError::rejected)?;
+                self.score_blobs(&b, &c, &o);
+                Ok(request)
+            });
         match ticked {
             Ok(Some(Request::Train(samples))) => {
                 let request = training_set(&b, &samples);
@@ -171,7 +170,7 @@ impl EvidenceNode {
             variance: b.visual_variance.max(f64::MIN_POSITIVE),
             mixture: o.mixture,
         };
-        let cfg = &self.cfg;
+        let cfg = self.learning.config();
         self.blobs
             .get_or_insert_with(|| Blobs::new(cfg.clone()))
             .update(b.header.utime, &seen, &prediction);

@@ -280,6 +280,11 @@ impl Learning {
         })
     }
 
+    /// The configuration it runs with.
+    pub fn config(&self) -> &EvidenceConfig {
+        &self.cfg
+    }
+
     /// The current phase.
     pub fn phase(&self) -> Phase {
         self.phase
