@@ -21,7 +21,7 @@ use crate::actor::forward_model::ForwardModelNode;
 use crate::actor::inference::InferenceNode;
 use crate::actor::perception::PerceptionNode;
 use crate::actor::shell::{GetStatus, NodeHandle};
-use crate::actor::{spawn, Node};
+use crate::actor::{spawn, Mailbox, Node};
 use crate::channels::{ARM_VELOCITY_CMD, SELF_EVIDENCE};
 use crate::config::Config;
 use crate::contingency::ContingencyModel;
@@ -86,6 +86,9 @@ pub struct Settings {
     pub contingency: ContingencyModel,
     /// The `ACTOR_STATUS` period.
     pub heartbeat: Duration,
+    /// How the actors queue their inputs: [`Mailbox::Every`] for trials and replays,
+    /// [`Mailbox::Newest`] in real time (camera frames skipped when perception falls behind).
+    pub mailbox: Mailbox,
 }
 
 /// Why actors or a trial could not run.
@@ -152,33 +155,37 @@ pub fn start(
     for &kind in kinds {
         let bad = config_error(kind.name());
         let b = Arc::clone(&bus);
-        let hb = s.heartbeat;
+        let (hb, mb) = (s.heartbeat, s.mailbox);
         running.push(match kind {
             ActorKind::Perception => Box::new(spawn(
                 b,
                 PerceptionNode::new(c.perception).map_err(|e| bad(&e))?,
                 hb,
+                mb,
             )?),
             ActorKind::Contingency => Box::new(spawn(
                 b,
                 ContingencyNode::new(s.contingency.clone(), c.timing, c.tracks)
                     .map_err(|e| bad(&e))?,
                 hb,
+                mb,
             )?),
             ActorKind::ForwardModel => {
                 let mut mdn = c.forward_model;
                 mdn.seed = s.seed;
-                Box::new(spawn(b, ForwardModelNode::new(mdn), hb)?)
+                Box::new(spawn(b, ForwardModelNode::new(mdn), hb, mb)?)
             }
             ActorKind::Inference => Box::new(spawn(
                 b,
                 InferenceNode::new(c.inference.clone(), c.goals, s.seed).map_err(|e| bad(&e))?,
                 hb,
+                mb,
             )?),
             ActorKind::Evidence => Box::new(spawn(
                 b,
                 EvidenceNode::new(c.evidence.clone()).map_err(|e| bad(&e))?,
                 hb,
+                mb,
             )?),
         });
     }
@@ -212,6 +219,9 @@ impl TrialSpec {
                 seed,
                 contingency,
                 heartbeat: crate::actor::shell::HEARTBEAT,
+                // Lock-step: never more than one frame waits, so nothing would be skipped;
+                // `Every` says so.
+                mailbox: Mailbox::Every,
             },
             max_duration_s: 60.0,
             tail_s: 0.0,

@@ -93,6 +93,7 @@ fn garbage_on_every_input_is_counted_and_the_actors_go_on() {
         seed: 1,
         contingency: ContingencyModel::shipped().unwrap(),
         heartbeat: Duration::from_secs(3600),
+        mailbox: Default::default(),
     };
     let sys = actix::System::new();
     let statuses: Vec<ActorStatus> = sys.block_on(async {

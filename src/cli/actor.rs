@@ -52,6 +52,12 @@ pub struct NodeArgs {
     /// ACTOR_STATUS period, ms.
     #[arg(long, default_value_t = 1000)]
     heartbeat_ms: u64,
+    /// Camera frames when perception falls behind: `every` handles each in order (the
+    /// result depends on the inputs only: lock-step trials, replays that must match), `newest`
+    /// skips to the newest waiting frame and counts the skipped ones as `superseded` in
+    /// ACTOR_STATUS (real time: a robot, the fake TIAGo; the launch files for them set it).
+    #[arg(long, default_value = "every", value_name = "every|newest")]
+    frames: actors::actor::Mailbox,
 }
 
 #[derive(clap::Args)]
@@ -117,6 +123,7 @@ fn run_nodes(kinds: &[ActorKind], a: NodeArgs) -> anyhow::Result<()> {
         seed: a.seed,
         contingency,
         heartbeat: Duration::from_millis(a.heartbeat_ms.max(1)),
+        mailbox: a.frames,
     };
     let bus = bus::open(&a.bus).with_context(|| format!("opening bus {}", a.bus))?;
     let stop = super::stop_on_signals()?;

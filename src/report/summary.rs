@@ -26,7 +26,14 @@ pub struct ActorCounters {
     pub messages_in: i64,
     pub messages_out: i64,
     pub decode_errors: i64,
+    /// Inputs skipped for a newer one (`--frames newest`, real time only; absent when 0).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub superseded: i64,
     pub detail: String,
+}
+
+fn is_zero(n: &i64) -> bool {
+    *n == 0
 }
 
 /// The trial in numbers: everything here is reproducible (see the module's comment).
@@ -89,6 +96,7 @@ impl Summary {
                             .sum::<i64>(),
                     messages_out: s.messages_out,
                     decode_errors: s.decode_errors,
+                    superseded: s.channels.iter().map(|c| c.superseded).sum(),
                     detail: s.detail.clone(),
                 })
                 .collect(),

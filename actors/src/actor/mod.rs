@@ -27,5 +27,5 @@ pub mod node;
 pub mod perception;
 pub mod shell;
 
-pub use node::{Node, NodeError, Outbox};
+pub use node::{Mailbox, Node, NodeError, Outbox};
 pub use shell::{spawn, NodeHandle};

@@ -75,6 +75,10 @@ pub trait Node: Send + Unpin + 'static {
     /// The channels `handle` publishes on (the shell adds `ACTOR_STATUS`, its heartbeat);
     /// [`Outbox::publish`] refuses any other.
     const OUTPUTS: &'static [&'static str];
+    /// The inputs of which only the newest matters when the node falls behind (camera
+    /// frames): under [`Mailbox::Newest`] the shell keeps one waiting message per such
+    /// channel, replacing it when a newer one comes, and counts what it replaced.
+    const LATEST_ONLY: &'static [&'static str] = &[];
 
     /// Handles one message. On error nothing it published so far for this input is lost:
     /// the shell publishes the outbox either way.
@@ -83,6 +87,31 @@ pub trait Node: Send + Unpin + 'static {
     /// A line for `ACTOR_STATUS.detail` (phase, queue lengths …).
     fn detail(&self) -> String {
         String::new()
+    }
+}
+
+/// How a shell queues the inputs its node has not handled yet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mailbox {
+    /// Every message, in arrival order: the result depends only on the inputs, not on how
+    /// fast the node is (lock-step trials, replays that must match bit for bit).
+    #[default]
+    Every,
+    /// On [`Node::LATEST_ONLY`] channels, only the newest waiting message: a node slower than
+    /// its camera stays one frame behind instead of falling further behind each frame (real
+    /// time: a robot). Which frames are skipped depends on the machine's speed.
+    Newest,
+}
+
+impl std::str::FromStr for Mailbox {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "every" => Ok(Self::Every),
+            "newest" => Ok(Self::Newest),
+            _ => Err(format!("`{s}` is not a mailbox: `every` or `newest`")),
+        }
     }
 }
 

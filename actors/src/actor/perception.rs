@@ -59,6 +59,9 @@ impl Node for PerceptionNode {
     const NAME: &'static str = "perception";
     const INPUTS: &'static [&'static str] = &[CAMERA_RGB];
     const OUTPUTS: &'static [&'static str] = &[VISUAL_FEATURES];
+    /// Behind the camera, the newest frame is the one to see (flow to it from the last frame
+    /// seen).
+    const LATEST_ONLY: &'static [&'static str] = &[CAMERA_RGB];
 
     fn handle(&mut self, _: &str, data: &[u8], out: &mut Outbox) -> Result<(), NodeError> {
         let img = Image::decode(data)?;

@@ -3,11 +3,17 @@
 //! node handles them one at a time in arrival order, and the shell publishes the outputs,
 //! counts everything per channel and publishes an `ACTOR_STATUS` heartbeat.
 //!
+//! Under [`Mailbox::Newest`] a channel of [`Node::LATEST_ONLY`] (the camera) does not queue:
+//! the bus handler puts the bytes into the channel's one slot and sends the actor a wake-up
+//! only when the slot was empty; a frame that finds the slot full replaces the waiting one,
+//! which is counted as `superseded`.
+//!
 //! The heartbeat's period is wall-clock time — it is the one clock a shell reads — but its
 //! `header.utime` is the last input's stamp, so nothing downstream computes on it.
 
 use std::collections::BTreeMap;
-use std::sync::Arc;
+use std::sync::atomic::{AtomicI64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use actix::{Actor, ActorContext, Addr, AsyncContext, Context, Handler, Message as ActixMessage};
@@ -15,16 +21,48 @@ use bus::{Bus, BusError, Subscription};
 use lcmtypes::selfother::{ActorStatus, ChannelCounters};
 use lcmtypes::{peek_header, Message};
 
-use super::node::{header, Node, NodeError, Outbox};
+use super::node::{header, Mailbox, Node, NodeError, Outbox};
 use crate::channels::ACTOR_STATUS;
 
 /// How often the heartbeat goes out by default.
 pub const HEARTBEAT: Duration = Duration::from_secs(1);
 
-/// One message from the bus.
+/// One message from the bus: its bytes, or a wake-up to take them from a newest-wins slot.
 struct Input {
     channel: Arc<str>,
-    data: Vec<u8>,
+    data: Payload,
+}
+
+enum Payload {
+    Bytes(Vec<u8>),
+    Slot(Arc<Slot>),
+}
+
+/// The one waiting message of a newest-wins channel, and how many it replaced.
+#[derive(Default)]
+struct Slot {
+    waiting: Mutex<Option<Vec<u8>>>,
+    superseded: AtomicI64,
+}
+
+impl Slot {
+    /// Puts `data` in; true when the slot was empty (the actor needs a wake-up).
+    fn put(&self, data: &[u8]) -> bool {
+        let mut waiting = self.waiting.lock().unwrap_or_else(|p| p.into_inner());
+        let was_empty = waiting.is_none();
+        if !was_empty {
+            self.superseded.fetch_add(1, Ordering::Relaxed);
+        }
+        *waiting = Some(data.to_vec());
+        was_empty
+    }
+
+    fn take(&self) -> Option<Vec<u8>> {
+        self.waiting
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+    }
 }
 
 impl ActixMessage for Input {
@@ -65,6 +103,8 @@ pub struct NodeActor<N: Node> {
     host: String,
     heartbeat: Duration,
     last_error: Option<String>,
+    /// The newest-wins channels' slots.
+    slots: Vec<(Arc<str>, Arc<Slot>)>,
 }
 
 /// A running node: its address and its subscriptions (dropping the handle unsubscribes).
@@ -74,15 +114,23 @@ pub struct NodeHandle<N: Node> {
 }
 
 /// Starts `node` on `bus` in the current actix system, subscribed to its inputs, with a
-/// heartbeat every `heartbeat`.
+/// heartbeat every `heartbeat`, queuing its inputs as `mailbox` says.
 pub fn spawn<N: Node>(
     bus: Arc<dyn Bus>,
     node: N,
     heartbeat: Duration,
+    mailbox: Mailbox,
 ) -> Result<NodeHandle<N>, BusError> {
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
         .map(|h| h.trim().to_owned())
         .unwrap_or_default();
+    let slots: Vec<(Arc<str>, Arc<Slot>)> = match mailbox {
+        Mailbox::Every => Vec::new(),
+        Mailbox::Newest => N::LATEST_ONLY
+            .iter()
+            .map(|&c| (Arc::from(c), Arc::new(Slot::default())))
+            .collect(),
+    };
     let addr = NodeActor {
         node,
         bus: Arc::clone(&bus),
@@ -93,18 +141,29 @@ pub fn spawn<N: Node>(
         host,
         heartbeat,
         last_error: None,
+        slots: slots.clone(),
     }
     .start();
     let subscriptions = N::INPUTS
         .iter()
         .map(|channel| {
             let addr = addr.clone();
+            let slot = slots
+                .iter()
+                .find(|(c, _)| &**c == *channel)
+                .map(|(_, s)| Arc::clone(s));
             bus.subscribe_bytes(
                 channel,
                 Box::new(move |channel: &Arc<str>, data: &[u8]| {
+                    let data = match &slot {
+                        None => Payload::Bytes(data.to_vec()),
+                        Some(slot) if slot.put(data) => Payload::Slot(Arc::clone(slot)),
+                        // A wake-up is on its way already: it will take these bytes.
+                        Some(_) => return,
+                    };
                     addr.do_send(Input {
                         channel: Arc::clone(channel),
-                        data: data.to_vec(),
+                        data,
                     })
                 }),
             )
@@ -149,7 +208,12 @@ impl<N: Node> NodeActor<N> {
     }
 
     fn status(&self, state: i8) -> ActorStatus {
-        let channels: Vec<ChannelCounters> = self.channels.values().cloned().collect();
+        let mut channels: Vec<ChannelCounters> = self.channels.values().cloned().collect();
+        for (channel, slot) in &self.slots {
+            if let Some(c) = channels.iter_mut().find(|c| *c.channel == **channel) {
+                c.superseded = slot.superseded.load(Ordering::Relaxed);
+            }
+        }
         let t = self.totals;
         let mut detail = self.node.detail();
         if let Some(e) = &self.last_error {
@@ -217,13 +281,20 @@ impl<N: Node> Handler<Input> for NodeActor<N> {
 
     fn handle(&mut self, input: Input, _: &mut Context<Self>) {
         let channel = &*input.channel;
+        let data = match input.data {
+            Payload::Bytes(data) => data,
+            Payload::Slot(slot) => match slot.take() {
+                Some(data) => data,
+                None => return,
+            },
+        };
         self.counters(channel).received += 1;
         self.totals.received += 1;
         let mut out = Outbox::new(N::OUTPUTS);
-        let result = self.node.handle(channel, &input.data, &mut out);
+        let result = self.node.handle(channel, &data, &mut out);
         match result {
             Ok(()) => {
-                if let Some((utime, _)) = peek_header(&input.data) {
+                if let Some((utime, _)) = peek_header(&data) {
                     self.last_input_utime = utime;
                 }
             }
@@ -255,5 +326,83 @@ impl<N: Node> Handler<Stop> for NodeActor<N> {
 
     fn handle(&mut self, _: Stop, ctx: &mut Context<Self>) {
         ctx.stop();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bus::InprocBus;
+    use lcmtypes::selfother::Header;
+
+    /// Handles a `Header` on `IN` slowly and remembers its seq.
+    struct Slow {
+        seen: Arc<Mutex<Vec<i64>>>,
+    }
+
+    impl Node for Slow {
+        const NAME: &'static str = "slow";
+        const INPUTS: &'static [&'static str] = &["IN"];
+        const OUTPUTS: &'static [&'static str] = &[];
+        const LATEST_ONLY: &'static [&'static str] = &["IN"];
+
+        fn handle(&mut self, _: &str, data: &[u8], _: &mut Outbox) -> Result<(), NodeError> {
+            std::thread::sleep(Duration::from_millis(20));
+            self.seen.lock().unwrap().push(Header::decode(data)?.seq);
+            Ok(())
+        }
+    }
+
+    /// Publishes seq 0..20 back to back to a slow node; what it handled, and its status.
+    fn run(mailbox: Mailbox) -> (Vec<i64>, ActorStatus) {
+        let seen = Arc::new(Mutex::new(Vec::new()));
+        let node = Slow {
+            seen: Arc::clone(&seen),
+        };
+        let watched = Arc::clone(&seen);
+        let status = actix::System::new().block_on(async move {
+            let bus: Arc<dyn Bus> = InprocBus::new("inproc://shell-test");
+            let handle = spawn(Arc::clone(&bus), node, Duration::from_secs(60), mailbox).unwrap();
+            for seq in 0..20 {
+                let h = Header {
+                    seq,
+                    ..Default::default()
+                };
+                bus.publish("IN", &h.encode().unwrap()).unwrap();
+            }
+            // Until the last message is handled.
+            loop {
+                let status = handle.addr.send(GetStatus).await.unwrap();
+                if watched.lock().unwrap().last() == Some(&19) {
+                    return status;
+                }
+                actix::clock::sleep(Duration::from_millis(10)).await;
+            }
+        });
+        let seen = std::mem::take(&mut *seen.lock().unwrap());
+        (seen, status)
+    }
+
+    fn input(status: &ActorStatus) -> &ChannelCounters {
+        status.channels.iter().find(|c| c.channel == "IN").unwrap()
+    }
+
+    #[test]
+    fn every_message_in_order_by_default() {
+        let (seen, status) = run(Mailbox::Every);
+        assert_eq!(seen, (0..20).collect::<Vec<_>>());
+        assert_eq!(input(&status).superseded, 0);
+        assert_eq!(status.messages_in, 20);
+    }
+
+    #[test]
+    fn a_slow_node_skips_to_the_newest_and_counts_what_it_skipped() {
+        let (seen, status) = run(Mailbox::Newest);
+        assert!(seen.len() < 20, "{seen:?}");
+        assert!(seen.windows(2).all(|w| w[0] < w[1]), "{seen:?}");
+        assert_eq!(seen.last(), Some(&19));
+        let c = input(&status);
+        assert_eq!(c.received as usize, seen.len());
+        assert_eq!(c.received + c.superseded, 20, "{c:?}");
     }
 }

@@ -28,7 +28,7 @@ pub fn actor_status(stats: &ChannelStats, report: EdgeReport<'_>) -> ActorStatus
             received: c.received as i64,
             published: c.published as i64,
             decode_errors: c.decode_errors as i64,
-            dropped: 0,
+            ..Default::default()
         })
         .collect();
     for &(channel, n) in report.dropped {
