@@ -59,6 +59,9 @@ fn one_sweep_writes_its_table_json_and_figure() {
         let trial = &row["results"][0];
         assert_eq!(trial["error"], serde_json::Value::Null);
         assert!(trial["sim_s"].as_f64().unwrap() > 1.0, "{trial}");
+        let p_self = trial["p_self"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&p_self), "{trial}");
+        assert!(trial["samples"].as_i64().is_some(), "{trial}");
     }
 
     let png = std::fs::read(plots.join("sweep_frame-drop.png")).unwrap();

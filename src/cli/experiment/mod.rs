@@ -112,6 +112,8 @@ fn run_one(
         time_to_decision_s: None,
         wall_s: 0.0,
         sim_s: 0.0,
+        p_self: None,
+        samples: None,
         error: None,
     };
     match run_trial(&spec, None) {
@@ -121,6 +123,8 @@ fn run_one(
             result.time_to_decision_s = out.time_to_decision_s();
             result.wall_s = out.wall_s;
             result.sim_s = out.sim_time_s;
+            result.p_self = out.evidence.as_ref().map(|e| e.p_self);
+            result.samples = out.evidence.as_ref().map(|e| e.samples_collected);
         }
         Err(e) => {
             result.wall_s = started.elapsed().as_secs_f64();

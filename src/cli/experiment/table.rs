@@ -22,6 +22,10 @@ pub struct TrialResult {
     pub time_to_decision_s: Option<f64>,
     pub wall_s: f64,
     pub sim_s: f64,
+    /// The last `SELF_EVIDENCE`'s p_self and the contingent samples collected (`None`: no
+    /// evidence came), to see how close a trial came to the other verdict.
+    pub p_self: Option<f64>,
+    pub samples: Option<i32>,
     /// Why the trial did not run (the scene could not be built: no mirror placement keeps
     /// the arm visible, a parameter out of range; the pipeline failed); `None`: it ran.
     pub error: Option<String>,
@@ -48,6 +52,8 @@ struct TrialJson {
     time_to_decision_s: Option<f64>,
     wall_s: f64,
     sim_s: f64,
+    p_self: Option<f64>,
+    samples: Option<i32>,
     error: Option<String>,
 }
 
@@ -65,6 +71,8 @@ impl From<TrialResult> for TrialJson {
             time_to_decision_s: t.time_to_decision_s,
             wall_s: t.wall_s,
             sim_s: t.sim_s,
+            p_self: t.p_self,
+            samples: t.samples,
             error: t.error,
         }
     }
@@ -276,6 +284,8 @@ pub(crate) mod tests {
             time_to_decision_s: t,
             wall_s: 1.0,
             sim_s: 10.0,
+            p_self: None,
+            samples: None,
             error: None,
         };
         let results = vec![
@@ -345,6 +355,8 @@ pub(crate) mod tests {
             time_to_decision_s: t,
             wall_s: 1.0,
             sim_s: 10.0,
+            p_self: None,
+            samples: None,
             error: None,
         }
     }
