@@ -180,3 +180,64 @@ fn csv_difference(name: &str, old: &[u8], new: &[u8]) -> String {
         b.get(line).unwrap_or(&"(none)")
     )
 }
+
+#[test]
+fn a_scene_from_a_file_runs_and_bad_files_are_refused() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("demo_cli_scene");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let selfother = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_selfother"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    // The static room, as `selfother sim --print-config` writes it, its camera made noisier.
+    let printed = selfother(&["sim", "--scene", "static", "--seed", "7", "--print-config"]);
+    assert!(printed.status.success());
+    let mut scene: Value = serde_json::from_slice(&printed.stdout).unwrap();
+    scene["camera"]["noise_sigma"] = 3.0.into();
+    let file = dir.join("scene.json");
+    std::fs::write(&file, scene.to_string()).unwrap();
+    let out = dir.join("out");
+    let (file, out) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let run = selfother(&[
+        "demo",
+        "--scene-config",
+        file,
+        "--max-duration",
+        "2",
+        "--out",
+        out,
+    ]);
+    assert!(run.status.success(), "{run:?}");
+    let summary: Value =
+        serde_json::from_slice(&std::fs::read(dir.join("out/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scene"], "static", "{summary}");
+
+    // Not with --scene; a file that is not a scene, or a scene out of range, is an error.
+    let both = selfother(&["demo", "--scene", "robot", "--scene-config", file]);
+    assert!(!both.status.success());
+    std::fs::write(dir.join("bad.json"), "{\"scene\": \"moon\"}").unwrap();
+    let bad = selfother(&[
+        "demo",
+        "--scene-config",
+        dir.join("bad.json").to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success());
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        stderr.contains("parsing") && stderr.contains("bad.json"),
+        "{stderr}"
+    );
+    scene["camera"]["noise_sigma"] = (-1.0).into();
+    std::fs::write(dir.join("range.json"), scene.to_string()).unwrap();
+    let range = selfother(&[
+        "demo",
+        "--scene-config",
+        dir.join("range.json").to_str().unwrap(),
+    ]);
+    assert!(!range.status.success());
+    let stderr = String::from_utf8_lossy(&range.stderr);
+    assert!(stderr.contains("checking"), "{stderr}");
+}

@@ -6,10 +6,11 @@
 //! docs/demo` with every other argument at its default; `tests/demo_cli.rs` checks that the
 //! committed files are what that command writes now (all but `timing.json`, the wall clock).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use actors::pipeline::{run_trial, TrialSpec};
+use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sim::{SceneConfig, SceneKind};
 
@@ -25,6 +26,12 @@ pub struct Args {
     /// the forward model's initialisation.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// The scene from a JSON SceneConfig (as `selfother sim --print-config` prints):
+    /// its kind, seed and every parameter (a mirror's distance, the camera's noise, the other
+    /// robot's copy delay …). `--seed` then seeds only the trial (the goal schedule and the
+    /// forward model).
+    #[arg(long, value_name = "FILE", conflicts_with = "scene")]
+    scene_config: Option<PathBuf>,
     /// Where the figures, summary.json, frames.csv and timing.json go.
     #[arg(long, default_value = "out/demo")]
     out: PathBuf,
@@ -38,6 +45,14 @@ pub struct Args {
     /// from outside (needs --features lcm).
     #[arg(long, default_value = "inproc")]
     bus: String,
+}
+
+/// A scene configuration file, checked.
+fn read_scene(path: &Path) -> anyhow::Result<SceneConfig> {
+    let c = super::sim::read_scene(path)?;
+    c.validate()
+        .with_context(|| format!("checking {}", path.display()))?;
+    Ok(c)
 }
 
 /// The progress line's text.
@@ -54,12 +69,16 @@ pub fn progress_text(p: &Progress) -> String {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let (config, contingency) = a.algorithms.load()?;
-    let mut spec = TrialSpec::new(SceneConfig::new(a.scene, a.seed), a.seed, contingency);
+    let scene_config = match &a.scene_config {
+        Some(path) => read_scene(path)?,
+        None => SceneConfig::new(a.scene, a.seed),
+    };
+    let scene = scene_config.scene.name();
+    let mut spec = TrialSpec::new(scene_config, a.seed, contingency);
     spec.settings.config = config;
     spec.max_duration_s = a.max_duration;
     spec.tail_s = 1.0;
     spec.bus = a.bus;
-    let scene = a.scene.name();
     eprintln!(
         "demo: scene {scene}, seed {}: every actor in this process, the simulator in lock-step",
         a.seed

@@ -25,16 +25,18 @@ pub struct SceneArgs {
     config: Option<PathBuf>,
 }
 
+/// A JSON SceneConfig file, parsed (not yet checked: overrides may follow).
+pub fn read_scene(path: &std::path::Path) -> anyhow::Result<SceneConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
 impl SceneArgs {
     /// The scene configuration these arguments give, checked.
     pub fn load(&self) -> anyhow::Result<SceneConfig> {
         let mut c = match &self.config {
-            Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("reading {}", path.display()))?;
-                serde_json::from_str(&text)
-                    .with_context(|| format!("parsing {}", path.display()))?
-            }
+            Some(path) => read_scene(path)?,
             None => SceneConfig::new(self.scene.unwrap_or_default(), self.seed.unwrap_or(0)),
         };
         if self.config.is_some() {
