@@ -370,14 +370,12 @@ mod tests {
                 };
                 bus.publish("IN", &h.encode().unwrap()).unwrap();
             }
-            // Until the last message is handled.
-            loop {
-                let status = handle.addr.send(GetStatus).await.unwrap();
-                if watched.lock().unwrap().last() == Some(&19) {
-                    return status;
-                }
+            // Until the last message is handled; then the status (asked before, it could
+            // predate the handling: the actor runs on this thread between the two).
+            while watched.lock().unwrap().last() != Some(&19) {
                 actix::clock::sleep(Duration::from_millis(10)).await;
             }
+            handle.addr.send(GetStatus).await.unwrap()
         });
         let seen = std::mem::take(&mut *seen.lock().unwrap());
         (seen, status)
