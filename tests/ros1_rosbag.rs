@@ -12,7 +12,7 @@
 //! to empty). Replay, on a new udpm port: fresh `actor all`, `record`, the bridge with
 //! `--no-commands`, and `rosbag play --clock --wait-for-subscribers live.bag` to its end.
 //! Asserted: the live verdict again (usually "self"), with the same reason, the same joint-state and frame
-//! stamps given to the actors, and every `SELF_EVIDENCE` equal bit for bit (`header.seq`
+//! stamps given to the actors (the bag may add a few joint states after the live run's last), and every `SELF_EVIDENCE` equal bit for bit (`header.seq`
 //! included). A guard ends every process group (and rosmaster and rosout, which roslaunch
 //! puts in sessions of their own) when the test fails.
 //!
@@ -677,10 +677,18 @@ fn a_rosbag_of_the_fake_tiago_played_into_the_bridge_gives_the_live_verdict() {
         (r.2, &r.3),
         "the replay's verdict is the live one:\n{report}"
     );
-    assert_eq!(
-        (&live_js, &live_frames),
-        (&replay_js, &replay_frames),
-        "the bag gave the replay's actors the joint states and frames the live actors had:\n{report}"
+    // Every frame, and every joint state the live actors had; the bag may hold a few more
+    // joint states at the very end, published as the fake TIAGo stopped, that reached rosbag
+    // but not the live bridge (seen once in CI: 3, after the last live one).
+    let live_last = live_js.iter().next_back().copied();
+    let tail_only: Vec<_> = replay_js.difference(&live_js).collect();
+    assert!(
+        live_frames == replay_frames
+            && live_js.is_subset(&replay_js)
+            && tail_only.len() <= 5
+            && tail_only.iter().all(|&&t| Some(t) > live_last),
+        "the bag gave the replay's actors the joint states and frames the live actors had \
+         (replay only: {tail_only:?}):\n{report}"
     );
     assert_eq!(
         (bit_for_bit, replayed.len()),

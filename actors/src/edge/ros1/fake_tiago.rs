@@ -305,6 +305,10 @@ pub fn run(
         }
         pacer.wait_until(sim.time());
     }
+    // The last messages are queued in the publishers' connection tasks: let them reach every
+    // subscriber before the publishers go (a rosbag got the last 3 joint states the bridge
+    // did not, once).
+    runtime.block_on(async { tokio::time::sleep(Duration::from_millis(200)).await });
     drop(ros);
     // roslibrust unregisters from the master in tasks of its own: give them a moment.
     runtime.block_on(async { tokio::time::sleep(Duration::from_millis(300)).await });
