@@ -218,26 +218,20 @@ fn a_scene_from_a_file_runs_and_bad_files_are_refused() {
     // Not with --scene; a file that is not a scene, or a scene out of range, is an error.
     let both = selfother(&["demo", "--scene", "robot", "--scene-config", file]);
     assert!(!both.status.success());
-    std::fs::write(dir.join("bad.json"), "{\"scene\": \"moon\"}").unwrap();
-    let bad = selfother(&[
-        "demo",
-        "--scene-config",
-        dir.join("bad.json").to_str().unwrap(),
-    ]);
-    assert!(!bad.status.success());
-    let stderr = String::from_utf8_lossy(&bad.stderr);
+    // The demo's stderr for a scene file `name` holding `text`; it must fail.
+    let refused = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let run = selfother(&["demo", "--scene-config", path.to_str().unwrap()]);
+        assert!(!run.status.success());
+        String::from_utf8_lossy(&run.stderr).into_owned()
+    };
+    let stderr = refused("bad.json", "{\"scene\": \"moon\"}");
     assert!(
         stderr.contains("parsing") && stderr.contains("bad.json"),
         "{stderr}"
     );
     scene["camera"]["noise_sigma"] = (-1.0).into();
-    std::fs::write(dir.join("range.json"), scene.to_string()).unwrap();
-    let range = selfother(&[
-        "demo",
-        "--scene-config",
-        dir.join("range.json").to_str().unwrap(),
-    ]);
-    assert!(!range.status.success());
-    let stderr = String::from_utf8_lossy(&range.stderr);
+    let stderr = refused("range.json", &scene.to_string());
     assert!(stderr.contains("checking"), "{stderr}");
 }
