@@ -94,7 +94,7 @@ impl Config {
                 min_samples: 1,
                 relearn: true,
                 // Outcome 2 is the live error alone ("big visual prediction errors").
-                fit_ratio_bound: 1e9,
+                fit_ratio_bound: None,
                 ..d.evidence
             },
             ..d

@@ -153,7 +153,8 @@ fn p_self_starts_undecided() {
     assert!(bad(|c| c.p_self_prior = 1.5));
     assert!(bad(|c| c.outlier_probability = 1.0));
     assert!(bad(|c| c.max_gap = 0.0));
-    assert!(bad(|c| c.fit_ratio_bound = f64::NAN));
+    assert!(bad(|c| c.fit_ratio_bound = Some(f64::NAN)));
+    assert!(bad(|c| c.fit_ratio_bound = Some(0.0)));
 }
 
 #[test]
@@ -353,8 +354,12 @@ fn waving(t: f64) -> Option<[f64; 2]> {
     Some([0.7 + 0.1 * (3.0 * t).sin(), 0.6])
 }
 
-fn trained_machine() -> Learning {
-    let mut m = Learning::new(EvidenceConfig::default()).unwrap();
+fn trained_machine(fit_ratio_bound: Option<f64>) -> Learning {
+    let mut m = Learning::new(EvidenceConfig {
+        fit_ratio_bound,
+        ..Default::default()
+    })
+    .unwrap();
     let reqs = drive(&mut m, 0.0, 10.0, |t| (waving(t), None, 0.95));
     assert_eq!(reqs.len(), 1);
     m
@@ -362,10 +367,11 @@ fn trained_machine() -> Learning {
 
 #[test]
 fn outcome_2_a_model_that_cannot_fit_is_other_judged_against_the_spread_of_the_samples() {
-    // The waving hand spreads 0.07: a fit error of 0.2 explains nothing, one of 0.02 leaves
-    // 28 % unexplained (> 22 %), though it is within the live error bound (0.05).
+    // With the bound at 0.22 (not the default): the waving hand spreads 0.07, a fit error of
+    // 0.2 explains nothing, one of 0.02 leaves 28 % unexplained (> 22 %), though it is within
+    // the live error bound (0.05).
     for fit in [0.2, 0.02] {
-        let mut m = trained_machine();
+        let mut m = trained_machine(Some(0.22));
         m.trained(7_000_000, Some(fit)).unwrap();
         let d = m.decision().unwrap();
         assert_eq!(
@@ -374,16 +380,29 @@ fn outcome_2_a_model_that_cannot_fit_is_other_judged_against_the_spread_of_the_s
             "fit {fit}"
         );
     }
-    let mut m = trained_machine();
+    let mut m = trained_machine(Some(0.22));
     m.trained(7_000_000, Some(0.012)).unwrap();
     assert_eq!(m.phase(), Phase::Evaluating);
-    // A hand that never moved cannot be told from anything else: outcome 2 whatever the fit.
-    let mut m = Learning::new(EvidenceConfig::default()).unwrap();
-    drive(&mut m, 0.0, 10.0, |_| (HAND, None, 0.95));
-    m.trained(7_000_000, Some(1e-6)).unwrap();
-    assert_eq!(m.decision().unwrap().reason, Reason::FitErrorHigh);
+    // Without the bound (the default) the live error judges the model, whatever its fit.
+    for fit in [0.2, 0.012] {
+        let mut m = trained_machine(None);
+        m.trained(7_000_000, Some(fit)).unwrap();
+        assert_eq!(m.phase(), Phase::Evaluating, "fit {fit}");
+    }
+    // A hand that never moved cannot be told from anything else: outcome 2 whatever the fit,
+    // with the bound or without.
+    for fit_ratio_bound in [Some(0.22), None] {
+        let cfg = EvidenceConfig {
+            fit_ratio_bound,
+            ..Default::default()
+        };
+        let mut m = Learning::new(cfg).unwrap();
+        drive(&mut m, 0.0, 10.0, |_| (HAND, None, 0.95));
+        m.trained(7_000_000, Some(1e-6)).unwrap();
+        assert_eq!(m.decision().unwrap().reason, Reason::FitErrorHigh);
+    }
     // A model that never came back is outcome 2 too, with its own reason.
-    let mut m = trained_machine();
+    let mut m = trained_machine(None);
     m.trained(7_000_000, None).unwrap();
     let d = m.decision().unwrap();
     assert_eq!(
@@ -395,7 +414,7 @@ fn outcome_2_a_model_that_cannot_fit_is_other_judged_against_the_spread_of_the_s
 
 #[test]
 fn outcome_2_error_that_stays_high_is_other() {
-    let mut m = trained_machine();
+    let mut m = trained_machine(None);
     m.trained(7_000_000, Some(0.005)).unwrap();
     assert_eq!(m.phase(), Phase::Evaluating);
     drive(&mut m, 7.0, 5.0, |_| (HAND, Some([0.15, -0.1]), 0.95));
@@ -409,7 +428,7 @@ fn outcome_2_error_that_stays_high_is_other() {
 
 #[test]
 fn evaluation_waits_until_the_hand_was_seen_and_ignores_a_few_outliers() {
-    let mut m = trained_machine();
+    let mut m = trained_machine(None);
     m.trained(7_000_000, Some(0.005)).unwrap();
     // The arm pauses: nothing seen for 3 s, longer than eval_time; still evaluating.
     drive(&mut m, 7.0, 3.0, |_| (None, None, 0.0));
@@ -458,7 +477,7 @@ fn under_the_mixture_the_evaluation_judges_the_nearest_learnt_view() {
 
 #[test]
 fn evaluation_gives_up_when_the_hand_is_never_seen() {
-    let mut m = trained_machine();
+    let mut m = trained_machine(None);
     m.trained(7_000_000, Some(0.005)).unwrap();
     drive(&mut m, 7.0, 11.0, |_| (None, None, 0.0));
     let d = m.decision().unwrap();
@@ -472,7 +491,7 @@ fn evaluation_gives_up_when_the_hand_is_never_seen() {
 
 #[test]
 fn outcome_3_small_error_accumulates_to_self() {
-    let mut m = trained_machine();
+    let mut m = trained_machine(None);
     m.trained(7_000_000, Some(0.005)).unwrap();
     drive(&mut m, 7.0, 30.0, |t| {
         (HAND, Some([0.01 * t.sin(), 0.005]), 0.95)
@@ -494,7 +513,7 @@ fn outcome_3_small_error_accumulates_to_self() {
 
 #[test]
 fn surprises_after_a_good_start_give_low_evidence() {
-    let mut m = trained_machine();
+    let mut m = trained_machine(None);
     m.trained(7_000_000, Some(0.005)).unwrap();
     // Good for the evaluation window, then the observation drifts off the prediction.
     drive(&mut m, 7.0, 40.0, |t| {

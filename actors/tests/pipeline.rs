@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use actors::channels::*;
 use actors::contingency::ContingencyModel;
-use actors::evidence::{Reason, Verdict};
+use actors::evidence::{BlobChoice, Reason, Verdict};
 use actors::pipeline::{run_trial, start, ActorKind, Settings, TrialSpec};
 use bus::{Bus, InprocBus};
 use lcmtypes::selfother::{ActorStatus, Contingency, Header, SelfEvidence};
@@ -195,6 +195,10 @@ fn a_static_room_is_other_after_the_collection_timeout() {
 fn with_two_agents_in_view_every_tracked_blob_gets_its_own_evidence() {
     let mut s = spec(SceneKind::MirrorHuman, 6);
     s.max_duration_s = 40.0;
+    // With the default (the largest blob is s_v) the person's blob is learnt in this scene
+    // and the machine never accumulates (README, "Two agents at once"); learning from the
+    // most contingent blob it does, and every tracked blob is scored.
+    s.settings.config.evidence.blob = BlobChoice::Contingent;
     let t = trial_channels(&s, &[SELF_EVIDENCE, CONTINGENCY]);
     let tracks: BTreeSet<i32> = t
         .on(CONTINGENCY)

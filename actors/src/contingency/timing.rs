@@ -3,32 +3,45 @@
 //! reflection of my arm moves with it, another robot or a person imitating me follows by
 //! hundreds of milliseconds (a reaction time) or not at all.
 //!
-//! Over a sliding window of camera frames, u(t) is my arm's speed |q̇| (from the joint states)
-//! and y(t) the seen motion (the flow's magnitude over moving pixels, [`seen_motion`]). Both
-//! are speeds, so the cue needs no forward model and holds in a mirror: a reflection reverses
-//! the image's directions, not its speeds. For each lag k·Δ (Δ = `lag_step_s`, k = 0..=K) the
-//! seen motion is regressed on my speed that long ago, y(t) = a + b u(t − kΔ) + ε with Gaussian
-//! ε; the profile log-likelihood gain of that model over "unrelated" (b = 0) is
+//! The camera frames are cut into consecutive blocks of `window_s` seconds. In a block, u(t)
+//! is my arm's speed |q̇| (from the joint states) and y(t) the seen motion (the flow's
+//! magnitude over moving pixels, [`seen_motion`]). Both are speeds, so the cue needs no
+//! forward model and holds in a mirror: a reflection reverses the image's directions, not its
+//! speeds. For each lag k·Δ (Δ = `lag_step_s`, k = 0..=K) the seen motion is regressed on my
+//! speed that long ago, over every block of the last `memory_s` seconds and the current one:
+//! y(t) = a_b + b u(t − kΔ) + ε, an offset a_b per block (what else moves in view may change)
+//! and one gain b for them all (the reflection's scale is the mirror's geometry), Gaussian ε.
+//! The log Bayes factor of that model over "unrelated" (b = 0), by the profile likelihood and
+//! BIC's Occam factor for the one extra parameter, is
 //!
 //! ```text
-//!   ΔLL(k) = −(n_eff / 2) ln(1 − r(k)²)        for r(k) > 0 (0 otherwise: speeds that
-//!                                               fall when mine rise are not caused by me)
+//!   G(k) = −(N / 2) ln(1 − r(k)²) − ½ ln N,    r(k) = Σ_b S_uy,b(k) / √(Σ_b S_uu,b(k) Σ_b S_yy,b)
 //! ```
 //!
-//! with r(k) the Pearson correlation and n_eff the effective number of independent frames
-//! (Bartlett: n / (1 + 2 Σ_j ρ_u(j) ρ_y(j)), since both speeds are smooth over many frames and
-//! would otherwise count each stroke thirty times). Three hypotheses share the prior: H_self,
-//! "it moves with me" (lags up to `self_lag_s`: the camera's frame and perception's flow between
-//! two frames), prior 1/2; H_lag, "it follows me late" (the longer lags, uniform), 1/4; H_none,
-//! "unrelated" (ΔLL = 0), 1/4. The output is the posterior
+//! with S the blocks' centred sums of products (the within-block correlation, pooled), r(k) ≤ 0
+//! counted as 0 (speeds that fall when mine rise are not caused by me), and N = Σ_b n_b the
+//! blocks' effective numbers of independent frames (Bartlett: n / (1 + 2 Σ_j ρ_u(j) ρ_y(j)),
+//! since both speeds are smooth over many frames and would otherwise count each stroke thirty
+//! times). A block in which my arm or the seen motion does not vary says nothing and counts
+//! for nothing; a block holds at least `min_frames` frames.
+//!
+//! A sequential test: the reflection's r stays high block after block, so G grows with every
+//! block at the lags of a frame (an imitator's at its reaction time); an unrelated mover's
+//! chance alignment — a high correlation in one block, at some lag — is diluted by the blocks
+//! around it, which may count against it, and the Occam factor pulls "unrelated" ahead. Three
+//! hypotheses share the prior: H_self, "it moves with me" (lags up to `self_lag_s`: the
+//! camera's frame and perception's flow between two frames), prior 1/2; H_lag, "it follows me
+//! late" (the longer lags, uniform), 1/4; H_none, "unrelated" (G = 0), 1/4. The output is the
+//! posterior
 //!
 //! ```text
-//!   p_timing = ½ m_self / (½ m_self + ¼ m_lag + ¼),   m_H = mean over H's lags of exp(ΔLL(k))
+//!   p_timing = ½ m_self / (½ m_self + ¼ m_lag + ¼),   m_H = mean over H's lags of exp(G(k))
 //! ```
 //!
-//! which is ½ when the window says nothing (nothing moves, or my arm is still), near 1 when
-//! the seen motion follows mine within a frame and near 0 when it follows later. Nothing here is
-//! fitted to trials: the lags are the camera's, the rest is the regression's likelihood.
+//! which is ½ while nothing has been seen (nothing moves, or my arm is still), tends to 1 when
+//! the seen motion keeps following mine within a frame and falls when it follows later or not
+//! at all. Nothing here is fitted to trials: the lags are the camera's, the rest is the
+//! regression's likelihood.
 //!
 //! Pure: time comes in as the samples' `utime`.
 
@@ -50,8 +63,12 @@ pub struct TimingConfig {
     /// Use the cue: p(contingent) = p_classifier × p_timing. `false` is the paper's classifier
     /// alone. Default true.
     pub enabled: bool,
-    /// Frames in the last this many seconds are correlated. Default 3 (two or three strokes).
+    /// The blocks' length: frames of this many seconds are correlated together. Default 3
+    /// (two or three strokes).
     pub window_s: f64,
+    /// Blocks that ended longer ago than this are forgotten, s: a scene that changes (a mirror
+    /// taken away) is noticed within it. Default 60 (longer than a trial).
+    pub memory_s: f64,
     /// Lags up to this, s. Default 1 (longer than any reaction time).
     pub max_lag_s: f64,
     /// The lag grid, s. Default 1/30 (one camera frame).
@@ -59,7 +76,7 @@ pub struct TimingConfig {
     /// Lags up to this count as "moves with me", s. Default 0.04: within a frame of the
     /// 30 Hz camera (the flow of frame n is the motion between frames n − 1 and n).
     pub self_lag_s: f64,
-    /// Fewer frames in the window than this: no estimate (p_timing ½). Default 15.
+    /// A block with fewer frames than this counts for nothing. Default 15.
     pub min_frames: usize,
 }
 
@@ -68,6 +85,7 @@ impl Default for TimingConfig {
         Self {
             enabled: true,
             window_s: 3.0,
+            memory_s: 60.0,
             max_lag_s: 1.0,
             lag_step_s: 1.0 / 30.0,
             self_lag_s: 0.04,
@@ -77,12 +95,16 @@ impl Default for TimingConfig {
 }
 
 impl TimingConfig {
-    /// Positive window and step, a lag range that holds the self lags, at least 4 frames.
+    /// Positive block, memory and step, a lag range that holds the self lags, at least 4
+    /// frames.
     pub fn validate(&self) -> Result<(), TimingError> {
         let bad = |field| Err(TimingError::Config { field });
         let pos = |v: f64| v.is_finite() && v > 0.0;
         if !pos(self.window_s) {
             return bad("window_s");
+        }
+        if !(pos(self.memory_s) && self.memory_s >= self.window_s) {
+            return bad("memory_s");
         }
         if !pos(self.lag_step_s) {
             return bad("lag_step_s");
@@ -110,23 +132,41 @@ impl TimingConfig {
     }
 }
 
-/// What the window says.
+/// What the blocks say.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimingEstimate {
     /// P(the seen motion moves with mine), the posterior of H_self.
     pub p_timing: f64,
-    /// The lag of the highest correlation, s.
+    /// The lag of the most evidence, s.
     pub best_lag_s: f64,
-    /// r at that lag.
+    /// The pooled r at that lag …
     pub r_best: f64,
-    /// The highest r among H_self's lags.
+    /// … and the highest among H_self's lags.
     pub r_self: f64,
-    /// Effective independent frames.
-    pub n_eff: f64,
-    /// Frames in the window.
-    pub frames: usize,
-    /// r(k) for k = 0..=K.
+    /// r(k) for k = 0..=K, pooled over the blocks.
     pub profile: Vec<f64>,
+    /// G(k) for k = 0..=K, the log Bayes factors.
+    pub log_factor: Vec<f64>,
+    /// N: effective independent frames …
+    pub n_eff: f64,
+    /// … frames …
+    pub frames: usize,
+    /// … and blocks counted (the current one included once it holds `min_frames` frames).
+    pub blocks: usize,
+}
+
+/// One closed (or the current) block: its centred sums of products.
+#[derive(Debug, Clone, PartialEq)]
+struct Block {
+    /// When its newest frame was, µs.
+    end_utime: i64,
+    /// Frames in it, and its effective independent frames.
+    frames: usize,
+    n_eff: f64,
+    /// Σ (u_k − ū_k)(y − ȳ) and Σ (u_k − ū_k)² for k = 0..=K, and Σ (y − ȳ)².
+    s_uy: Vec<f64>,
+    s_uu: Vec<f64>,
+    s_yy: f64,
 }
 
 /// The seen motion of one frame: the mean flow's magnitude over moving pixels times the
@@ -185,30 +225,36 @@ pub fn log_likelihood_gain(r: f64, n_eff: f64) -> f64 {
     -0.5 * n_eff * (1.0 - r * r).max(1e-12).ln()
 }
 
-/// The posterior of H_self from the profile r(k), k = 0..=K, H_self holding lags 0..=`s`.
-pub fn posterior_self(profile: &[f64], n_eff: f64, s: usize) -> f64 {
-    let s = s.min(profile.len().saturating_sub(2));
-    let gains: Vec<f64> = profile
-        .iter()
-        .map(|&r| log_likelihood_gain(r, n_eff))
-        .collect();
+/// The log Bayes factor G of a relation with correlation `r` over `n_eff` independent
+/// samples: the gain less BIC's Occam factor (see the module doc).
+pub fn log_factor(r: f64, n_eff: f64) -> f64 {
+    log_likelihood_gain(r, n_eff) - 0.5 * n_eff.max(1.0).ln()
+}
+
+/// The posterior of H_self from the log Bayes factors G(k), k = 0..=K, H_self holding lags
+/// 0..=`s`.
+pub fn posterior_self(log_factor: &[f64], s: usize) -> f64 {
+    let s = s.min(log_factor.len().saturating_sub(2));
     // Scaled by the largest exponent (and H_none's 0) so nothing overflows.
-    let top = gains.iter().copied().fold(0.0, f64::max);
+    let top = log_factor.iter().copied().fold(0.0, f64::max);
     let mean_exp = |g: &[f64]| g.iter().map(|x| (x - top).exp()).sum::<f64>() / g.len() as f64;
-    let m_self = 0.5 * mean_exp(&gains[..=s]);
-    let m_lag = 0.25 * mean_exp(&gains[s + 1..]);
+    let m_self = 0.5 * mean_exp(&log_factor[..=s]);
+    let m_lag = 0.25 * mean_exp(&log_factor[s + 1..]);
     let m_none = 0.25 * (-top).exp();
     m_self / (m_self + m_lag + m_none)
 }
 
-/// The cue's state: my recent speeds and the recent frames' seen motion.
+/// The cue's state: my recent speeds, the current block's frames and the closed blocks'
+/// evidence.
 #[derive(Debug, Clone)]
 pub struct Timing {
     cfg: TimingConfig,
     /// (utime, |q̇|), oldest first.
     speeds: VecDeque<(i64, f64)>,
-    /// (utime, y), oldest first.
+    /// The current block's frames, (utime, y), oldest first.
     seen: VecDeque<(i64, f64)>,
+    /// The closed blocks that counted, oldest first.
+    blocks: VecDeque<Block>,
 }
 
 impl Timing {
@@ -218,6 +264,7 @@ impl Timing {
             cfg,
             speeds: VecDeque::new(),
             seen: VecDeque::new(),
+            blocks: VecDeque::new(),
         })
     }
 
@@ -256,22 +303,39 @@ impl Timing {
         i.checked_sub(1).map(|i| self.speeds[i].1)
     }
 
-    /// The seen motion `y` of the frame at `utime`, then the window's estimate (`None` while
-    /// the window holds fewer than `min_frames` frames with my speed known at every lag).
+    /// The seen motion `y` of the frame at `utime`, then the estimate (`None` while no block
+    /// has counted). A frame `window_s` or more after the current block's first closes that
+    /// block and starts the next.
     pub fn push_seen(&mut self, utime: i64, y: f64) -> Option<TimingEstimate> {
         if y.is_finite() && self.seen.back().map_or(true, |&(t, _)| utime >= t) {
+            let block_us = (self.cfg.window_s * 1e6) as i64;
+            if self
+                .seen
+                .front()
+                .is_some_and(|&(t, _)| utime - t >= block_us)
+            {
+                if let Some(block) = self.current_block() {
+                    self.blocks.push_back(block);
+                }
+                self.seen.clear();
+            }
             self.seen.push_back((utime, y));
-            let oldest = utime - (self.cfg.window_s * 1e6) as i64;
-            while self.seen.front().is_some_and(|&(t, _)| t <= oldest) {
-                self.seen.pop_front();
+            let memory_us = (self.cfg.memory_s * 1e6) as i64;
+            while self
+                .blocks
+                .front()
+                .is_some_and(|b| utime - b.end_utime > memory_us)
+            {
+                self.blocks.pop_front();
             }
             self.forget_speeds_before(utime - self.horizon_us());
         }
         self.estimate()
     }
 
-    /// The window's estimate now.
-    pub fn estimate(&self) -> Option<TimingEstimate> {
+    /// The current block's evidence, if it holds `min_frames` frames with my speed known at
+    /// every lag and both speeds vary in it.
+    fn current_block(&self) -> Option<Block> {
         let k_max = self.cfg.max_lag();
         let step_us = self.cfg.lag_step_s * 1e6;
         // Frames whose partner speed exists at every lag.
@@ -288,35 +352,95 @@ impl Timing {
                 }
             }
         }
-        if y.len() < self.cfg.min_frames {
+        let varies = |v: &[f64]| {
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() > 1e-18
+        };
+        if y.len() < self.cfg.min_frames || !varies(&y) || !u.iter().any(|uk| varies(uk)) {
             return None;
         }
-        let profile: Vec<f64> = u.iter().map(|uk| correlation(uk, &y)).collect();
-        let (best, r_best) =
-            profile
-                .iter()
-                .copied()
-                .enumerate()
-                .fold(
-                    (0, f64::NEG_INFINITY),
-                    |b, (k, r)| if r > b.1 { (k, r) } else { b },
-                );
-        let s = self.cfg.max_self_lag();
-        let r_self = profile[..=s]
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        let n_eff = effective_samples(&u[best], &y);
-        Some(TimingEstimate {
-            p_timing: posterior_self(&profile, n_eff, s),
-            best_lag_s: best as f64 * self.cfg.lag_step_s,
-            r_best,
-            r_self,
-            n_eff,
+        // Bartlett's n at the lag of the block's highest correlation.
+        let best = argmax(&u.iter().map(|uk| correlation(uk, &y)).collect::<Vec<_>>());
+        let centred = |v: &[f64]| {
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            v.iter().map(|x| x - mean).collect::<Vec<f64>>()
+        };
+        let yc = centred(&y);
+        let uc: Vec<Vec<f64>> = u.iter().map(|uk| centred(uk)).collect();
+        Some(Block {
+            end_utime: self.seen.back().map_or(0, |&(t, _)| t),
             frames: y.len(),
-            profile,
+            n_eff: effective_samples(&u[best], &y),
+            s_uy: uc
+                .iter()
+                .map(|uk| uk.iter().zip(&yc).map(|(a, b)| a * b).sum())
+                .collect(),
+            s_uu: uc.iter().map(|uk| uk.iter().map(|a| a * a).sum()).collect(),
+            s_yy: yc.iter().map(|b| b * b).sum(),
         })
     }
+
+    /// The estimate now: the closed blocks and the current one, pooled.
+    pub fn estimate(&self) -> Option<TimingEstimate> {
+        let current = self.current_block();
+        let k = self.cfg.max_lag() + 1;
+        let (mut s_uy, mut s_uu, mut s_yy) = (vec![0.0; k], vec![0.0; k], 0.0);
+        let (mut n_eff, mut frames, mut blocks) = (0.0, 0, 0);
+        for b in self.blocks.iter().chain(current.as_ref()) {
+            for i in 0..k {
+                s_uy[i] += b.s_uy[i];
+                s_uu[i] += b.s_uu[i];
+            }
+            s_yy += b.s_yy;
+            n_eff += b.n_eff;
+            frames += b.frames;
+            blocks += 1;
+        }
+        if blocks == 0 {
+            return None;
+        }
+        let profile: Vec<f64> = s_uy
+            .iter()
+            .zip(&s_uu)
+            .map(|(&uy, &uu)| {
+                // My speed may not vary at every lag (it starts moving within the block).
+                if uu * s_yy > 1e-36 {
+                    (uy / (uu * s_yy).sqrt()).clamp(-1.0, 1.0)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let log_factor: Vec<f64> = profile.iter().map(|&r| log_factor(r, n_eff)).collect();
+        let s = self.cfg.max_self_lag();
+        let best = argmax(&profile);
+        Some(TimingEstimate {
+            p_timing: posterior_self(&log_factor, s),
+            best_lag_s: best as f64 * self.cfg.lag_step_s,
+            r_best: profile[best],
+            r_self: profile[..=s]
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max),
+            profile,
+            log_factor,
+            n_eff,
+            frames,
+            blocks,
+        })
+    }
+}
+
+/// The index of the highest value (the first of equals).
+fn argmax(v: &[f64]) -> usize {
+    v.iter()
+        .copied()
+        .enumerate()
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |b, (k, r)| if r > b.1 { (k, r) } else { b },
+        )
+        .0
 }
 
 #[cfg(test)]
@@ -325,34 +449,65 @@ mod tests {
 
     /// Minimum-jerk-like strokes of 1 s with uneven pauses: my speed at time t.
     fn my_speed(t: f64) -> f64 {
-        let starts = [0.2, 1.7, 3.9, 5.1, 7.6, 8.9, 10.8, 12.0];
-        starts
-            .iter()
-            .map(|&s| {
-                let tau = t - s;
-                if (0.0..1.0).contains(&tau) {
-                    30.0 * tau * tau * (1.0 - tau) * (1.0 - tau)
-                } else {
-                    0.0
-                }
-            })
-            .sum()
+        waver(0)(t)
     }
 
-    /// 13 s of joint states at 50 Hz and frames at 30 Hz whose seen motion is `seen(t)`.
-    fn run(seen: impl Fn(f64) -> f64) -> TimingEstimate {
+    /// The speed of a waver whose strokes of 1 s start after pauses of 0–1.5 s drawn by
+    /// `seed` (xorshift), over 120 s.
+    fn waver(seed: u64) -> impl Fn(f64) -> f64 {
+        let mut x = 0x9E37_79B9_7F4A_7C15 ^ seed.wrapping_mul(0x2545_F491_4F6C_DD1D);
+        let mut starts = Vec::new();
+        let mut t = 0.2;
+        while t < 120.0 {
+            starts.push(t);
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            t += 1.0 + 1.5 * (x >> 11) as f64 / (1u64 << 53) as f64;
+        }
+        move |t: f64| {
+            starts
+                .iter()
+                .map(|&s| {
+                    let tau = t - s;
+                    if (0.0..1.0).contains(&tau) {
+                        30.0 * tau * tau * (1.0 - tau) * (1.0 - tau)
+                    } else {
+                        0.0
+                    }
+                })
+                .sum()
+        }
+    }
+
+    /// `seconds` of joint states at 50 Hz (my speed `mine(t)`) and frames at 30 Hz whose seen
+    /// motion is `seen(t)`: the estimate after every frame.
+    fn frames(
+        seconds: f64,
+        mine: impl Fn(f64) -> f64,
+        seen: impl Fn(f64) -> f64,
+    ) -> Vec<Option<TimingEstimate>> {
         let mut timing = Timing::new(TimingConfig::default()).unwrap();
-        let mut last = None;
         let (mut tj, mut tf) = (0.0, 0.0);
-        while tf < 13.0 {
+        let mut out = Vec::new();
+        while tf < seconds {
             while tj <= tf {
-                timing.push_speed((tj * 1e6) as i64, my_speed(tj));
+                timing.push_speed((tj * 1e6) as i64, mine(tj));
                 tj += 0.02;
             }
-            last = timing.push_seen((tf * 1e6) as i64, seen(tf)).or(last);
+            out.push(timing.push_seen((tf * 1e6) as i64, seen(tf)));
             tf += 1.0 / 30.0;
         }
-        last.expect("an estimate")
+        out
+    }
+
+    /// 13 s of my strokes and a seen motion `seen(t)`: the last estimate.
+    fn run(seen: impl Fn(f64) -> f64) -> TimingEstimate {
+        frames(13.0, my_speed, seen)
+            .into_iter()
+            .flatten()
+            .last()
+            .expect("an estimate")
     }
 
     #[test]
@@ -361,7 +516,8 @@ mod tests {
         let e = run(|t| 0.4 * my_speed(t - 0.01));
         assert!(e.best_lag_s < 0.04, "{e:?}");
         assert!(e.r_self > 0.95, "{e:?}");
-        assert!(e.p_timing > 0.95, "{e:?}");
+        assert!(e.p_timing > 0.99, "{e:?}");
+        assert_eq!(e.blocks, 5, "four closed blocks of 3 s and the current one");
     }
 
     #[test]
@@ -369,41 +525,79 @@ mod tests {
         for delay in [0.1, 0.3, 0.5] {
             let e = run(|t| 0.4 * my_speed(t - delay));
             assert!((e.best_lag_s - delay).abs() < 0.04, "delay {delay}: {e:?}");
-            assert!(e.p_timing < 0.05, "delay {delay}: {e:?}");
+            assert!(e.p_timing < 0.01, "delay {delay}: {e:?}");
         }
     }
 
     #[test]
     fn unrelated_motion_is_not_mine_and_stillness_says_nothing() {
-        // Another waver, its own strokes.
-        let other = |t: f64| 0.4 * my_speed(13.0 - t);
-        let e = run(other);
-        assert!(e.p_timing < 0.5, "{e:?}");
-        // Nothing moves: no evidence either way.
-        let e = run(|_| 0.0);
-        assert_eq!(e.profile.iter().copied().fold(0.0, f64::max), 0.0);
-        assert!((e.p_timing - 0.5).abs() < 1e-12, "{e:?}");
+        // Other wavers with strokes of their own, as long and as fast as mine: the hardest
+        // unrelated movers (one block of chance alignment looks like me). Pooled over the
+        // blocks, their evidence falls below the prior and far below a reflection's.
+        let at = |e: &[Option<TimingEstimate>], s: f64| {
+            e[(s * 30.0) as usize - 1]
+                .as_ref()
+                .map_or(0.5, |e| e.p_timing)
+        };
+        let (mut early, mut late) = (0.0, 0.0);
+        for seed in 1..=8 {
+            let e = frames(60.0, my_speed, |t| 0.4 * waver(seed)(t));
+            assert!(at(&e, 60.0) < 0.75, "seed {seed}: {}", at(&e, 60.0));
+            early += at(&e, 6.0) / 8.0;
+            late += at(&e, 60.0) / 8.0;
+        }
+        assert!(
+            late < 0.3 && late < early,
+            "mean p_timing {early} at 6 s, {late} at 60 s"
+        );
+        // Nothing moves, or only the other while my arm rests: no evidence either way.
+        assert!(frames(13.0, my_speed, |_| 0.0).iter().all(Option::is_none));
+        assert!(frames(13.0, |_| 0.0, my_speed).iter().all(Option::is_none));
     }
 
     #[test]
-    fn the_posterior_weighs_lags_by_their_likelihood() {
-        // A flat profile: every hypothesis explains the data as well: the prior, ½.
-        assert!((posterior_self(&[0.0; 31], 10.0, 1) - 0.5).abs() < 1e-12);
-        // A peak at lag 0 against nothing elsewhere.
-        let mut p = vec![0.0; 31];
-        p[0] = 0.9;
-        let high = posterior_self(&p, 10.0, 1);
+    fn a_changed_scene_is_noticed_within_the_memory() {
+        // My reflection for 30 s, then (the mirror taken away) another waver for 90 s.
+        let other = waver(3);
+        let seen = |t: f64| {
+            if t < 30.0 {
+                my_speed(t - 0.01)
+            } else {
+                other(t)
+            }
+        };
+        let e = frames(120.0, my_speed, seen);
+        let at = |s: f64| e[(s * 30.0) as usize - 1].as_ref().unwrap();
+        assert!(at(30.0).p_timing > 0.99);
+        // The reflection's blocks leave the memory: at 75 s those after 15 s remain, at 120 s none.
+        assert!(at(75.0).p_timing > 0.5, "{:?}", at(75.0));
+        let last = at(120.0);
+        assert!(last.p_timing < 0.3, "{last:?}");
+        assert!(last.blocks <= 21, "60 s of blocks of 3 s: {}", last.blocks);
+    }
+
+    #[test]
+    fn the_posterior_weighs_lags_by_their_evidence() {
+        // No evidence at any lag: the prior, ½.
+        assert!((posterior_self(&[0.0; 31], 1) - 0.5).abs() < 1e-12);
+        // Evidence at lag 0 against nothing elsewhere.
+        let mut g = vec![-1.0; 31];
+        g[0] = 8.0;
+        let high = posterior_self(&g, 1);
         assert!(high > 0.99, "{high}");
-        // The same peak at lag 10.
-        p.swap(0, 10);
-        assert!(posterior_self(&p, 10.0, 1) < 0.05);
-        // More independent samples, more certainty.
-        let mut p = vec![0.2; 31];
-        p[0] = 0.4;
-        assert!(posterior_self(&p, 30.0, 1) > posterior_self(&p, 5.0, 1));
+        // The same at lag 10.
+        g.swap(0, 10);
+        assert!(posterior_self(&g, 1) < 0.05);
+        // Evidence against every relation: unrelated.
+        assert!(posterior_self(&[-5.0; 31], 1) < 0.02);
+        // More independent samples, more certainty: and a weak correlation over few samples is
+        // evidence against a relation (the Occam factor).
+        assert!(log_factor(0.6, 30.0) > log_factor(0.6, 5.0));
+        assert!(log_factor(0.2, 5.0) < 0.0);
         // Negative correlations explain nothing.
         assert_eq!(log_likelihood_gain(-0.9, 50.0), 0.0);
         assert!((log_likelihood_gain(0.6, 2.0) - -(0.64f64).ln()).abs() < 1e-12);
+        assert!((log_factor(0.6, 2.0) - (-(0.64f64).ln() - 0.5 * 2f64.ln())).abs() < 1e-12);
     }
 
     #[test]
@@ -459,6 +653,7 @@ mod tests {
         let bad = |c: TimingConfig| Timing::new(c).is_err();
         let d = TimingConfig::default();
         assert!(bad(TimingConfig { window_s: 0.0, ..d }));
+        assert!(bad(TimingConfig { memory_s: 2.0, ..d }));
         assert!(bad(TimingConfig {
             max_lag_s: 0.05,
             ..d

@@ -134,11 +134,12 @@ pub struct EvidenceConfig {
     /// Outcome 2 when the training fit error (the median |g(s_p) − s_v| over the training
     /// samples) exceeds this fraction of the samples' spread (the rms distance of s_v from
     /// their mean): how much of where the hand went the model leaves unexplained, whatever
-    /// the hand's size in the image. Default 0.22: measured on the simulator (seeds 1–9), the
-    /// own hand (mirror at 6 placements, sync) gave 0.07–0.18 and another agent's (robot,
-    /// human) 0.22–0.45: an asynchronous hand can be fitted only on average. The margin is
-    /// narrow: 3 of 100 robot trials of the paper suite pass it, one at 0.19 (README, Status).
-    pub fit_ratio_bound: f64,
+    /// the hand's size in the image. Default none: the bound (0.22, measured on the simulator:
+    /// the own hand 0.07–0.18, another agent's 0.22–0.45) rejected oblique mirrors with
+    /// another robot's trials, and since the timing cue pools its evidence over the trial
+    /// another agent's samples rarely reach the training (README, "Experiments"). Without it,
+    /// only a training set that does not spread at all is outcome 2 here.
+    pub fit_ratio_bound: Option<f64>,
     /// Outcome 2 when the median live |e_v| while evaluating exceeds this. Default 0.05 (32 px
     /// across): the live error includes the belief's lag and perception's wrong blobs.
     pub error_bound: f64,
@@ -174,7 +175,7 @@ impl Default for EvidenceConfig {
             eval_time: 2.0,
             eval_min_samples: 10,
             eval_timeout: 10.0,
-            fit_ratio_bound: 0.22,
+            fit_ratio_bound: None,
             error_bound: 0.05,
         }
     }
@@ -195,12 +196,14 @@ impl EvidenceConfig {
             ("max_gap", self.max_gap),
             ("outlier_bound", self.outlier_bound),
             ("collect_timeout", self.collect_timeout),
-            ("fit_ratio_bound", self.fit_ratio_bound),
             ("error_bound", self.error_bound),
         ] {
             if !pos(v) {
                 return bad(field);
             }
+        }
+        if self.fit_ratio_bound.is_some_and(|v| !pos(v)) {
+            return bad("fit_ratio_bound");
         }
         if !(self.eval_timeout.is_finite() && self.eval_timeout >= self.eval_time) {
             return bad("eval_timeout");

@@ -12,8 +12,8 @@
 //!   `collect_timeout` s. Fewer than `min_samples` → **outcome 1**: other, nothing contingent
 //!   to learn from. Otherwise the machine emits [`Request::Train`] with the samples.
 //! - **Training**: the caller trains the forward model (an external event) and reports
-//!   [`Learning::trained`] with the fit error. A fit error above `fit_ratio_bound` times the
-//!   samples' spread → **outcome 2**.
+//!   [`Learning::trained`] with the fit error. A fit error above `fit_ratio_bound` (if set)
+//!   times the samples' spread, or samples that do not spread at all → **outcome 2**.
 //! - **Evaluating**: for `eval_time` s, and until `eval_min_samples` contingent frames
 //!   (p(cont) > delta, as the training samples) showed the hand (at most `eval_timeout` s), the
 //!   live visual error is watched (|e_v|, or under the mixture the distance to the nearest
@@ -482,7 +482,7 @@ impl Learning {
     /// The forward model was trained at `utime` µs with fit error `fit_error` (median |ŝ − s_v|
     /// on the samples, normalised units), or failed to train (`None`: outcome 2). Only valid
     /// in `Training`. Outcome 2 unless the fit error is below `fit_ratio_bound` times the
-    /// samples' spread.
+    /// samples' spread (without the bound: unless the samples spread at all).
     pub fn trained(&mut self, utime: i64, fit_error: Option<f64>) -> Result<(), EvidenceError> {
         if self.phase != Phase::Training {
             return Err(EvidenceError::NotTraining { phase: self.phase });
@@ -494,7 +494,13 @@ impl Learning {
         if !fit_error.is_finite() || fit_error < 0.0 {
             return Err(EvidenceError::NonFinite { field: "fit_error" });
         }
-        if fit_error >= self.cfg.fit_ratio_bound * self.spread {
+        let unexplained = match self.cfg.fit_ratio_bound {
+            Some(bound) => fit_error >= bound * self.spread,
+            // A hand that never moved (samples within a thousandth of a pixel) cannot be told
+            // from anything else, however well it is fitted.
+            None => self.spread <= 1e-6,
+        };
+        if unexplained {
             self.decide(Verdict::Other, Reason::FitErrorHigh, utime);
         } else {
             self.eval_errors.clear();
