@@ -352,21 +352,20 @@ impl Timing {
                 }
             }
         }
-        let varies = |v: &[f64]| {
-            let mean = v.iter().sum::<f64>() / v.len() as f64;
-            v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() > 1e-18
-        };
-        if y.len() < self.cfg.min_frames || !varies(&y) || !u.iter().any(|uk| varies(uk)) {
-            return None;
-        }
-        // Bartlett's n at the lag of the block's highest correlation.
-        let best = argmax(&u.iter().map(|uk| correlation(uk, &y)).collect::<Vec<_>>());
         let centred = |v: &[f64]| {
             let mean = v.iter().sum::<f64>() / v.len() as f64;
             v.iter().map(|x| x - mean).collect::<Vec<f64>>()
         };
+        let square = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
         let yc = centred(&y);
         let uc: Vec<Vec<f64>> = u.iter().map(|uk| centred(uk)).collect();
+        let s_uu: Vec<f64> = uc.iter().map(|uk| square(uk)).collect();
+        let s_yy = square(&yc);
+        if y.len() < self.cfg.min_frames || s_yy <= 1e-18 || s_uu.iter().all(|&s| s <= 1e-18) {
+            return None;
+        }
+        // Bartlett's n at the lag of the block's highest correlation.
+        let best = argmax(&u.iter().map(|uk| correlation(uk, &y)).collect::<Vec<_>>());
         Some(Block {
             end_utime: self.seen.back().map_or(0, |&(t, _)| t),
             frames: y.len(),
@@ -375,8 +374,8 @@ impl Timing {
                 .iter()
                 .map(|uk| uk.iter().zip(&yc).map(|(a, b)| a * b).sum())
                 .collect(),
-            s_uu: uc.iter().map(|uk| uk.iter().map(|a| a * a).sum()).collect(),
-            s_yy: yc.iter().map(|b| b * b).sum(),
+            s_uu,
+            s_yy,
         })
     }
 
