@@ -364,16 +364,18 @@ impl Timing {
         if y.len() < self.cfg.min_frames || s_yy <= 1e-18 || s_uu.iter().all(|&s| s <= 1e-18) {
             return None;
         }
+        let s_uy: Vec<f64> = uc
+            .iter()
+            .map(|uk| uk.iter().zip(&yc).map(|(a, b)| a * b).sum())
+            .collect();
         // Bartlett's n at the lag of the block's highest correlation.
-        let best = argmax(&u.iter().map(|uk| correlation(uk, &y)).collect::<Vec<_>>());
+        let varies = |uu: f64, yy: f64| uu > 1e-18 && yy > 1e-18;
+        let best = argmax(&pearson(&s_uy, &s_uu, s_yy, varies));
         Some(Block {
             end_utime: self.seen.back().map_or(0, |&(t, _)| t),
             frames: y.len(),
             n_eff: effective_samples(&u[best], &y),
-            s_uy: uc
-                .iter()
-                .map(|uk| uk.iter().zip(&yc).map(|(a, b)| a * b).sum())
-                .collect(),
+            s_uy,
             s_uu,
             s_yy,
         })
@@ -398,18 +400,8 @@ impl Timing {
         if blocks == 0 {
             return None;
         }
-        let profile: Vec<f64> = s_uy
-            .iter()
-            .zip(&s_uu)
-            .map(|(&uy, &uu)| {
-                // My speed may not vary at every lag (it starts moving within the block).
-                if uu * s_yy > 1e-36 {
-                    (uy / (uu * s_yy).sqrt()).clamp(-1.0, 1.0)
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        // My speed may not vary at every lag (it starts moving within the block).
+        let profile = pearson(&s_uy, &s_uu, s_yy, |uu, yy| uu * yy > 1e-36);
         let log_factor: Vec<f64> = profile.iter().map(|&r| log_factor(r, n_eff)).collect();
         let s = self.cfg.max_self_lag();
         let best = argmax(&profile);
@@ -428,6 +420,21 @@ impl Timing {
             blocks,
         })
     }
+}
+
+/// r(k) from centred sums: S_uy(k) / √(S_uu(k) S_yy), 0 where `varies(S_uu(k), S_yy)` says
+/// a series does not vary.
+fn pearson(s_uy: &[f64], s_uu: &[f64], s_yy: f64, varies: impl Fn(f64, f64) -> bool) -> Vec<f64> {
+    s_uy.iter()
+        .zip(s_uu)
+        .map(|(&uy, &uu)| {
+            if varies(uu, s_yy) {
+                (uy / (uu * s_yy).sqrt()).clamp(-1.0, 1.0)
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// The index of the highest value (the first of equals).
