@@ -155,6 +155,9 @@ fn p_self_starts_undecided() {
     assert!(bad(|c| c.max_gap = 0.0));
     assert!(bad(|c| c.fit_ratio_bound = Some(f64::NAN)));
     assert!(bad(|c| c.fit_ratio_bound = Some(0.0)));
+    assert!(bad(|c| c.two_agents_spread = 0.0));
+    assert!(bad(|c| c.two_agents_spread = f64::NAN));
+    assert!(bad(|c| c.two_agents_frames = 0));
 }
 
 #[test]

@@ -7,7 +7,6 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use actors::channels::*;
-use actors::config::Config;
 use actors::contingency::ContingencyModel;
 use actors::evidence::{BlobChoice, Reason, Verdict};
 use actors::pipeline::{run_trial, start, ActorKind, Settings, TrialSpec};
@@ -189,9 +188,9 @@ fn a_static_room_is_other_after_the_collection_timeout() {
 
 /// Two agents at once (the paper's stated limit): the mirror and a person walking past. The
 /// blobs are tracked across frames (`CONTINGENCY.tracks`, each with its image region's timing
-/// cue); s_v is the most contingent blob (`configs/two-agents.toml`: `[evidence] blob =
-/// "contingent"`), and once the model predicts every tracked blob gets its own evidence in
-/// `SELF_EVIDENCE.blobs`. The
+/// cue); at the defaults (`[evidence] blob = "auto"`) the evidence sees two agents in view and
+/// takes s_v from the most contingent blob, and once the model predicts every tracked blob
+/// gets its own evidence in `SELF_EVIDENCE.blobs`. The
 /// robot says which blob is itself: the one it holds "self" is its reflection's hand (the
 /// simulator's truth), and no blob of the person's is held "self".
 #[test]
@@ -199,8 +198,7 @@ fn with_two_agents_in_view_the_reflection_is_self_and_the_person_is_not() {
     let mut s = spec(SceneKind::MirrorHuman, 6);
     s.max_duration_s = 45.0;
     s.tail_s = 5.0;
-    s.settings.config = Config::from_toml(include_str!("../../configs/two-agents.toml")).unwrap();
-    assert_eq!(s.settings.config.evidence.blob, BlobChoice::Contingent);
+    assert_eq!(s.settings.config.evidence.blob, BlobChoice::Auto);
     let t = trial_channels(&s, &[SELF_EVIDENCE, CONTINGENCY, SIM_TRUTH]);
     assert_eq!(t.verdict, Some(Verdict::SelfAgent), "{:?}", t.reason);
     // Where the reflection's hand was at each frame (normalised), by frame.

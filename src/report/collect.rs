@@ -14,16 +14,14 @@ use actors::channels::{
 use actors::evidence::Verdict;
 use actors::forward_model::Mdn;
 use actors::pipeline::TrialOutcome;
-use actors::robust::median;
 use bus::BytesHandler;
 use lcmtypes::selfother::{
     Belief, Contingency, Image, MdnModel, SelfEvidence, SimTruth, TrainingSet, VisualFeatures,
 };
 use lcmtypes::Message;
 
-use super::trace::{
-    BlobTrace, FrameRow, Snapshot, TracePhase, TrainingSample, TrialTrace, MINE_WITHIN,
-};
+use super::trace::{BlobTrace, FrameRow, Snapshot, TracePhase, TrainingSample, TrialTrace};
+use super::truth::BlobTruth;
 
 /// Camera frames kept at most.
 const MAX_SNAPSHOTS: usize = 12;
@@ -57,34 +55,11 @@ struct State {
     /// Every scored blob; its p_self series is stamped in seconds of `utime` until
     /// [`Collector::trace`] makes them trial time.
     blobs: BTreeMap<i32, BlobTrace>,
-    /// The simulator's truth: my hands (and their reflections) visible at each frame not yet
-    /// matched with its `CONTINGENCY`, normalised.
-    mine: BTreeMap<i64, Vec<[f64; 2]>>,
-    /// Each track's distance from the nearest of them, at every frame it was seen in.
-    track_distance: BTreeMap<i32, Vec<f64>>,
+    /// The simulator's truth: which track is my hand.
+    truth: BlobTruth,
 }
 
-/// The image size `SIM_TRUTH`'s pixels are normalised by (the camera's, TIAGO.md).
-const IMAGE_W: f64 = 640.0;
-const IMAGE_H: f64 = 480.0;
-
 impl State {
-    /// The distance of each seen track of `c` from my nearest hand at its frame (infinite
-    /// when none is in view), if the simulator said where they were.
-    fn add_distances(&mut self, c: &Contingency) {
-        let later = self.mine.split_off(&(c.header.seq + 1));
-        let Some(hands) = std::mem::replace(&mut self.mine, later).remove(&c.header.seq) else {
-            return;
-        };
-        for t in c.tracks.iter().filter(|t| t.seen) {
-            let d = hands
-                .iter()
-                .map(|h| (t.centroid[0] - h[0]).hypot(t.centroid[1] - h[1]))
-                .fold(f64::INFINITY, f64::min);
-            self.track_distance.entry(t.id).or_default().push(d);
-        }
-    }
-
     /// The blobs of one `SELF_EVIDENCE`: a point of p_self for each blob scored since the
     /// last.
     fn add_blobs(&mut self, e: &SelfEvidence) {
@@ -179,17 +154,10 @@ impl Collector {
                 row.p_cont = c.p_contingent;
                 row.p_classifier = c.p_classifier;
                 row.p_timing = c.has_timing.then_some(c.p_timing);
-                s.add_distances(&c);
+                s.truth.contingency(&c);
             }
             SIM_TRUTH => {
-                let t = SimTruth::decode(data).ok()?;
-                let hands = t
-                    .hands
-                    .iter()
-                    .filter(|h| h.is_self && h.visible)
-                    .map(|h| [h.pixel[0] / IMAGE_W, h.pixel[1] / IMAGE_H])
-                    .collect();
-                s.mine.insert(t.header.seq, hands);
+                s.truth.sim_truth(&SimTruth::decode(data).ok()?);
             }
             VISUAL_FEATURES => {
                 let v = VisualFeatures::decode(data).ok()?;
@@ -299,11 +267,7 @@ impl Collector {
                 .values()
                 .map(|b| BlobTrace {
                     p_self: b.p_self.iter().map(|&(t, p)| (t - t0_s, p)).collect(),
-                    mine: s
-                        .track_distance
-                        .get(&b.id)
-                        .and_then(|d| median(&mut d.clone()))
-                        .map(|d| d < MINE_WITHIN),
+                    mine: s.truth.is_mine(b.id),
                     ..b.clone()
                 })
                 .collect(),

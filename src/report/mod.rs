@@ -10,3 +10,4 @@ pub mod plots;
 pub mod summary;
 pub mod sweeps;
 pub mod trace;
+pub mod truth;

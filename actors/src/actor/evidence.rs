@@ -20,8 +20,8 @@ use super::forward_model::ForwardModelNode;
 use super::node::{header, Node, NodeError, Outbox};
 use crate::channels::{ACTOR_STATUS, BELIEF, CONTINGENCY, MDN_MODEL, SELF_EVIDENCE, TRAINING_SET};
 use crate::evidence::{
-    BlobChoice, BlobSample, Blobs, EvidenceConfig, EvidenceError, Learning, Observation, Phase,
-    Prediction, Reason, Request, Sample, Verdict,
+    AgentsInView, BlobChoice, BlobSample, Blobs, EvidenceConfig, EvidenceError, Learning,
+    Observation, Phase, Prediction, Reason, Request, Sample, Verdict,
 };
 use crate::forward_model::Mdn;
 
@@ -48,12 +48,15 @@ pub struct EvidenceNode {
     model: Option<Mdn>,
     /// Every tracked blob's evidence, from the start of the accumulation.
     blobs: Option<Blobs>,
+    /// Two agents in view at once? (which blob is s_v with `blob = "auto"`)
+    agents: AgentsInView,
     frames: u64,
 }
 
 impl EvidenceNode {
     pub fn new(cfg: EvidenceConfig) -> Result<Self, EvidenceError> {
         Ok(Self {
+            agents: AgentsInView::new(cfg.two_agents_spread, cfg.two_agents_frames),
             learning: Learning::new(cfg)?,
             blobs: None,
             beliefs: BTreeMap::new(),
@@ -125,8 +128,9 @@ impl EvidenceNode {
     /// are rejected (the state stays as it was), so downstream never waits for it.
     fn step(&mut self, b: Belief, c: Contingency, out: &mut Outbox) -> Result<(), NodeError> {
         self.frames += 1;
+        let blob = self.blob_choice(&c);
         let cfg = self.learning.config();
-        let ticked = observation(&b, &c, self.model.as_ref(), cfg.blob, cfg.delta).and_then(|o| {
+        let ticked = observation(&b, &c, self.model.as_ref(), blob, cfg.delta).and_then(|o| {
             let request = self.learning.tick(&o).map_err(NodeError::rejected)?;
             self.score_blobs(&b, &c, &o);
             Ok(request)
@@ -147,6 +151,31 @@ impl EvidenceNode {
                 out.publish(SELF_EVIDENCE, &self.evidence(&b, &c))?;
                 Err(e)
             }
+        }
+    }
+
+    /// Which blob is s_v in this frame: `auto` resolved by whether two agents were in view.
+    fn blob_choice(&mut self, c: &Contingency) -> BlobChoice {
+        let choice = self.learning.config().blob;
+        if choice != BlobChoice::Auto {
+            return choice;
+        }
+        let seen: Vec<[f64; 2]> = c
+            .tracks
+            .iter()
+            .filter(|t| t.seen)
+            .map(|t| t.centroid)
+            .collect();
+        if self.agents.observe(&seen) {
+            tracing::info!(
+                frame = c.header.seq,
+                "two agents in view: s_v is now the blob I most likely moved"
+            );
+        }
+        if self.agents.two_agents() {
+            BlobChoice::Contingent
+        } else {
+            BlobChoice::Largest
         }
     }
 
@@ -296,7 +325,7 @@ fn observation(
         mixture,
         p_cont: c.p_contingent,
     };
-    if blob == BlobChoice::Largest {
+    if blob != BlobChoice::Contingent {
         return Ok(largest);
     }
     // The blob I most likely moved, if I more likely moved it than not; else no s_v.
@@ -457,5 +486,56 @@ impl Node for EvidenceNode {
                 String::new()
             }
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lcmtypes::selfother::Track;
+
+    /// A frame's tracks at `at`, `seen` or not.
+    fn tracks(at: &[[f64; 2]], seen: bool) -> Contingency {
+        Contingency {
+            tracks: at
+                .iter()
+                .map(|&centroid| Track {
+                    centroid,
+                    seen,
+                    ..Default::default()
+                })
+                .collect(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn auto_takes_the_largest_blob_until_two_agents_were_in_view_then_the_contingent_one() {
+        let cfg = EvidenceConfig::default();
+        assert_eq!(cfg.blob, BlobChoice::Auto);
+        let one = tracks(&[[0.5, 0.5], [0.55, 0.6]], true);
+        let two = tracks(&[[0.2, 0.5], [0.8, 0.5]], true);
+        let mut n = EvidenceNode::new(cfg.clone()).unwrap();
+        for _ in 0..100 {
+            assert_eq!(n.blob_choice(&one), BlobChoice::Largest);
+            let unseen = tracks(&[[0.2, 0.5], [0.8, 0.5]], false);
+            assert_eq!(n.blob_choice(&unseen), BlobChoice::Largest, "unseen tracks");
+        }
+        for _ in 1..cfg.two_agents_frames {
+            assert_eq!(n.blob_choice(&two), BlobChoice::Largest);
+        }
+        assert_eq!(n.blob_choice(&two), BlobChoice::Contingent);
+        assert_eq!(n.blob_choice(&one), BlobChoice::Contingent, "for good");
+
+        for fixed in [BlobChoice::Largest, BlobChoice::Contingent] {
+            let mut n = EvidenceNode::new(EvidenceConfig {
+                blob: fixed,
+                ..cfg.clone()
+            })
+            .unwrap();
+            for _ in 0..100 {
+                assert_eq!(n.blob_choice(&two), fixed);
+            }
+        }
     }
 }

@@ -44,9 +44,13 @@ pub enum BlobChoice {
     /// The largest moving blob (perception's s_v; the paper's).
     Largest,
     /// Of the tracked blobs seen in the frame, the one most likely moved by me (the highest
-    /// p(cont) of its own: the classifier's times its timing cue); the largest when no blob
-    /// is tracked. With two agents in view, the other's blob is not learnt as mine.
+    /// p(cont) of its own: the classifier's times its region's timing cue), if that is above
+    /// delta; else no s_v. With two agents in view, the other's blob is not learnt as mine.
     Contingent,
+    /// `largest` until two agents have been in view at once (blobs further apart than
+    /// `two_agents_spread` in `two_agents_frames` frames, [`super::agents`]), `contingent`
+    /// from then on.
+    Auto,
 }
 
 /// Every parameter of [`super::Evidence`] and [`super::Learning`].
@@ -61,10 +65,20 @@ pub struct EvidenceConfig {
     pub sigma_v_floor: f64,
     /// What L_i scores s_v against. Default `mixture` (README, "Where we depart").
     pub likelihood: Likelihood,
-    /// Which blob is s_v. Default `largest`, the paper's: on the `dev` split `contingent`
-    /// lost mirror trials (16 of 20 against 18) and sync trials (15 of 20 against 20) — the
-    /// blob tracks split and merge as the arm's blob does (README, "Two agents at once").
+    /// Which blob is s_v. Default `auto`: the paper's largest blob while one agent is in
+    /// view, the most contingent one once two are; `contingent` throughout lost robot
+    /// trials on the `dev` split (19 of 20 against 20: one region's timing reached chance
+    /// contingency), `largest` throughout learns the person's blob in `mirror+human`
+    /// (README, "Two agents at once").
     pub blob: BlobChoice,
+    /// With `blob = "auto"`: seen blobs further apart than this, normalised units, are two
+    /// agents. Default 0.25 (160 px across). On the `dev` split (20 trials each) it never
+    /// fired in the mirror, robot, sync or static trials — one arm's blobs stay together —
+    /// and fired in 8 of 20 human ones (a person's two hands move apart), which still
+    /// ended "other".
+    pub two_agents_spread: f64,
+    /// … in this many frames of the trial. Default 15 (half a second at 30 Hz).
+    pub two_agents_frames: usize,
     /// epsilon: the probability that s_v is not the hand but anything in the image (the
     /// outlier process of [`super::likelihood::with_outliers`]); 0 is the paper's
     /// Gaussian. Default 0.05: L_i ≥ ln 0.05 ≈ −3.
@@ -151,7 +165,9 @@ impl Default for EvidenceConfig {
             sigma_v: 0.0025,
             sigma_v_floor: 1e-4,
             likelihood: Likelihood::Mixture,
-            blob: BlobChoice::Largest,
+            blob: BlobChoice::Auto,
+            two_agents_spread: 0.25,
+            two_agents_frames: 15,
             outlier_probability: 0.05,
             p_cont_floor: 1e-6,
             accumulation: Accumulation::LeakyMean,
@@ -197,6 +213,7 @@ impl EvidenceConfig {
             ("outlier_bound", self.outlier_bound),
             ("collect_timeout", self.collect_timeout),
             ("error_bound", self.error_bound),
+            ("two_agents_spread", self.two_agents_spread),
         ] {
             if !pos(v) {
                 return bad(field);
@@ -233,6 +250,9 @@ impl EvidenceConfig {
         }
         if self.n_samples == 0 {
             return bad("n_samples");
+        }
+        if self.two_agents_frames == 0 {
+            return bad("two_agents_frames");
         }
         if !(nonneg(self.outlier_probability) && self.outlier_probability < 1.0) {
             return bad("outlier_probability");

@@ -6,6 +6,7 @@
 //! - [`accumulator`]: leaky accumulation of L, p_norm and p_self (why leaky: see there);
 //! - [`verdict`]: thresholds held for a minimum time;
 //! - [`learning`]: outlier → collect → train → evaluate → the paper's three outcomes;
+//! - [`agents`]: is more than one agent in view (which blob is s_v)?
 //! - [`blobs`]: the same evidence per tracked blob, once the model predicts (which of two
 //!   moving things is me?);
 //! - [`config`]: [`EvidenceConfig`] with documented defaults.
@@ -13,6 +14,7 @@
 //! Pure: no I/O, no clock; time comes in as the observations' `utime`.
 
 pub mod accumulator;
+pub mod agents;
 pub mod blobs;
 pub mod config;
 pub mod learning;
@@ -20,6 +22,7 @@ pub mod likelihood;
 pub mod verdict;
 
 pub use accumulator::{Evidence, EvidenceSample};
+pub use agents::AgentsInView;
 pub use blobs::{BlobEvidence, BlobSample, Blobs, Prediction};
 pub use config::{Accumulation, BlobChoice, EvidenceConfig, Likelihood, NormSpace};
 pub use learning::{Decision, Learning, Observation, Phase, Reason, Request, Sample, Status};

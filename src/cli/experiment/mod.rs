@@ -25,8 +25,13 @@ use actors::pipeline::{run_trial, TrialSpec};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use suite::{Condition, Job, Split};
-use table::{Row, TrialResult};
+use actors::channels::{CONTINGENCY, SIM_TRUTH};
+use lcmtypes::selfother::{Contingency, SimTruth};
+use lcmtypes::Message;
+
+use crate::report::truth::BlobTruth;
+use suite::{Condition, Job, Split, NAMING_TAIL_S};
+use table::{Row, SelfBlob, TrialResult};
 
 /// Which seeds to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -49,7 +54,8 @@ impl Splits {
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// `paper` (mirror 10x10, robot 100, human 100, sync 10, static 10), `smoke` (a few of
+    /// `paper` (mirror 10x10, robot 100, human 100, sync 10, static 10, mirror+human 20:
+    /// two agents at once, which blob is me?), `smoke` (a few of
     /// each, for CI) or `robustness` (sweeps of one scene parameter each, 10 trials per
     /// value: `delay` of a robot copying our arm 0–1000 ms, `mirror-distance`, `mirror-yaw`,
     /// `image-noise`, `frame-drop`, `joint-noise`; see --sweep).
@@ -114,10 +120,21 @@ fn run_one(
         sim_s: 0.0,
         p_self: None,
         samples: None,
+        self_blob: None,
         error: None,
     };
-    match run_trial(&spec, None) {
+    let truth = Arc::new(Mutex::new(BlobTruth::default()));
+    let tap = c.names_blob.then(|| {
+        spec.tail_s = NAMING_TAIL_S;
+        truth_tap(Arc::clone(&truth))
+    });
+    match run_trial(&spec, tap) {
         Ok(out) => {
+            if c.names_blob {
+                let truth = truth.lock().unwrap_or_else(|p| p.into_inner());
+                let id = out.evidence.as_ref().map_or(0, |e| e.self_blob);
+                result.self_blob = Some(SelfBlob::of(id, &truth));
+            }
             result.verdict = out.verdict();
             result.reason = out.reason();
             result.time_to_decision_s = out.time_to_decision_s();
@@ -132,6 +149,26 @@ fn run_one(
         }
     }
     result
+}
+
+/// A bus tap that feeds `truth` the simulator's hands and the tracks.
+fn truth_tap(truth: Arc<Mutex<BlobTruth>>) -> bus::BytesHandler {
+    Box::new(move |channel: &Arc<str>, data: &[u8]| {
+        let mut t = truth.lock().unwrap_or_else(|p| p.into_inner());
+        match &**channel {
+            SIM_TRUTH => {
+                if let Ok(m) = SimTruth::decode(data) {
+                    t.sim_truth(&m);
+                }
+            }
+            CONTINGENCY => {
+                if let Ok(m) = Contingency::decode(data) {
+                    t.contingency(&m);
+                }
+            }
+            _ => {}
+        }
+    })
 }
 
 /// Every trial of `conditions` on each of `splits`, `jobs_n` at a time, with a progress bar;
@@ -314,6 +351,32 @@ mod tests {
     use super::*;
     use actors::evidence::Verdict;
     use sim::SceneKind;
+
+    /// The two-agent row end to end: the trial runs past its verdict with the truth tap on,
+    /// and records the blob it held "self" as my reflection's.
+    #[test]
+    fn a_two_agent_trial_records_whether_the_blob_it_held_self_is_mine() {
+        let c = suite::paper(true, None).pop().unwrap();
+        assert!(c.names_blob, "{c:?}");
+        let (rows, _) = run_suite(
+            &[c],
+            &[Split::Dev],
+            &Config::default(),
+            &ContingencyModel::shipped().unwrap(),
+            Some(1),
+            60.0,
+        )
+        .unwrap();
+        let t = &rows[0].results[0];
+        assert_eq!(t.verdict, Some(Verdict::SelfAgent), "{t:?}");
+        assert_eq!(t.self_blob, Some(table::SelfBlob::Mine), "{t:?}");
+        let decided = t.time_to_decision_s.unwrap();
+        assert!(
+            t.sim_s >= decided + NAMING_TAIL_S - 0.1,
+            "the tail ran: {t:?}"
+        );
+        assert_eq!(rows[0].by_self_blob["mine"], 1);
+    }
 
     #[test]
     fn a_trial_that_cannot_run_is_recorded_and_the_others_go_on() {

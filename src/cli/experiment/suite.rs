@@ -54,7 +54,14 @@ pub struct Condition {
     pub trials: usize,
     pub expected: Verdict,
     pub tweak: Option<Tweak>,
+    /// Two agents in view: the trial runs [`NAMING_TAIL_S`] past its verdict (as the demo
+    /// does) and records which blob it held "self", by the simulator's truth.
+    pub names_blob: bool,
 }
+
+/// How long a two-agent trial goes on after its verdict, s, so that each blob's evidence can
+/// settle (the demo's `--tail`).
+pub const NAMING_TAIL_S: f64 = 5.0;
 
 impl Condition {
     pub fn new(name: &str, scene: SceneKind, trials: usize, expected: Verdict) -> Self {
@@ -64,6 +71,7 @@ impl Condition {
             trials,
             expected,
             tweak: None,
+            names_blob: false,
         }
     }
 
@@ -78,8 +86,9 @@ impl Condition {
 }
 
 /// The paper's conditions (Sec. 3.2, Table 1) and our extra rows: `paper` (mirror 10x10,
-/// robot 100, human 100, sync 10, static 10) or `smoke` (a few of each); `trials` overrides
-/// the count of every condition.
+/// robot 100, human 100, sync 10, static 10, and the paper's limit, two agents at once:
+/// `mirror+human` 20) or `smoke` (a few of each); `trials` overrides the count of every
+/// condition.
 pub fn paper(smoke: bool, trials: Option<usize>) -> Vec<Condition> {
     let n = |paper: usize, few: usize| trials.unwrap_or(if smoke { few } else { paper });
     vec![
@@ -88,6 +97,15 @@ pub fn paper(smoke: bool, trials: Option<usize>) -> Vec<Condition> {
         Condition::new("human", SceneKind::Human, n(100, 2), Verdict::Other),
         Condition::new("sync", SceneKind::Sync, n(10, 1), Verdict::SelfAgent),
         Condition::new("static", SceneKind::Static, n(10, 1), Verdict::Other),
+        Condition {
+            names_blob: true,
+            ..Condition::new(
+                "mirror+human",
+                SceneKind::MirrorHuman,
+                n(20, 1),
+                Verdict::SelfAgent,
+            )
+        },
     ]
 }
 
@@ -134,7 +152,7 @@ mod tests {
     fn mirror_trials_spread_over_ten_placements() {
         let c = paper(false, None);
         let j = jobs(&c, Split::Dev);
-        assert_eq!(j.len(), 100 + 100 + 100 + 10 + 10);
+        assert_eq!(j.len(), 100 + 100 + 100 + 10 + 10 + 20);
         let mirror: Vec<_> = j.iter().filter(|j| j.condition == 0).collect();
         let mut placements: Vec<u64> = mirror.iter().map(|j| j.scene_seed).collect();
         placements.sort();

@@ -7,6 +7,45 @@ use actors::evidence::{Reason, Verdict};
 use serde::{Serialize, Serializer};
 
 use super::suite::Split;
+use crate::report::truth::BlobTruth;
+
+/// Which blob a trial with two agents in view held "self" at its end (its verdict and the
+/// tail after it), by the simulator's truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SelfBlob {
+    /// My hand or its reflection.
+    Mine,
+    /// Another agent's.
+    NotMine,
+    /// A blob the truth says nothing of (never seen in a frame the simulator described).
+    Unknown,
+    /// No blob held "self".
+    None,
+}
+
+impl SelfBlob {
+    /// `SELF_EVIDENCE.self_blob` (0: none) against `truth`.
+    pub fn of(self_blob: i32, truth: &BlobTruth) -> SelfBlob {
+        if self_blob == 0 {
+            return SelfBlob::None;
+        }
+        match truth.is_mine(self_blob) {
+            Some(true) => SelfBlob::Mine,
+            Some(false) => SelfBlob::NotMine,
+            None => SelfBlob::Unknown,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SelfBlob::Mine => "mine",
+            SelfBlob::NotMine => "not_mine",
+            SelfBlob::Unknown => "unknown",
+            SelfBlob::None => "none",
+        }
+    }
+}
 
 /// A trial's result. As JSON, `verdict` and `reason` are names ("undecided" for none, "error"
 /// for a trial that did not run) and `error` says why it did not (null when it ran).
@@ -26,6 +65,9 @@ pub struct TrialResult {
     /// evidence came), to see how close a trial came to the other verdict.
     pub p_self: Option<f64>,
     pub samples: Option<i32>,
+    /// Two agents in view ([`super::suite::Condition::names_blob`]): the blob held "self";
+    /// `None` for every other condition.
+    pub self_blob: Option<SelfBlob>,
     /// Why the trial did not run (the scene could not be built: no mirror placement keeps
     /// the arm visible, a parameter out of range; the pipeline failed); `None`: it ran.
     pub error: Option<String>,
@@ -54,6 +96,8 @@ struct TrialJson {
     sim_s: f64,
     p_self: Option<f64>,
     samples: Option<i32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    self_blob: Option<SelfBlob>,
     error: Option<String>,
 }
 
@@ -73,6 +117,7 @@ impl From<TrialResult> for TrialJson {
             sim_s: t.sim_s,
             p_self: t.p_self,
             samples: t.samples,
+            self_blob: t.self_blob,
             error: t.error,
         }
     }
@@ -111,6 +156,9 @@ pub struct Row {
     pub mean_wall_s: f64,
     /// Trials per reason (`undecided` for those without a verdict).
     pub by_reason: BTreeMap<&'static str, usize>,
+    /// Two agents in view: trials by the blob held "self" (empty for other conditions).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub by_self_blob: BTreeMap<&'static str, usize>,
     /// Every trial, in seed order.
     pub results: Vec<TrialResult>,
 }
@@ -157,6 +205,10 @@ impl Row {
             };
             *by_reason.entry(reason).or_insert(0) += 1;
         }
+        let mut by_self_blob = BTreeMap::new();
+        for b in results.iter().filter_map(|r| r.self_blob) {
+            *by_self_blob.entry(b.name()).or_insert(0) += 1;
+        }
         let ran = n - errors;
         Row {
             condition: condition.name.clone(),
@@ -175,6 +227,7 @@ impl Row {
             p90_time_to_decision_s: quantile(&ttd, 0.9),
             mean_wall_s: results.iter().map(|r| r.wall_s).sum::<f64>() / n.max(1) as f64,
             by_reason,
+            by_self_blob,
             results,
         }
     }
@@ -251,21 +304,45 @@ pub fn table(rows: &[Row]) -> String {
             secs(r.p90_time_to_decision_s)
         ));
     }
-    out.push_str("\nby reason (outcome: 1 nothing contingent, 2 the model does not predict, 3 the evidence):\n");
+    breakdown(
+        &mut out,
+        "by reason (outcome: 1 nothing contingent, 2 the model does not predict, 3 the evidence)",
+        rows,
+        width,
+        |r| &r.by_reason,
+    );
+    breakdown(
+        &mut out,
+        "the blob held \"self\" (two agents in view; mine: my reflection's, by the simulator)",
+        rows,
+        width,
+        |r| &r.by_self_blob,
+    );
+    out
+}
+
+/// Under `title`, a line per row with counts (`key n, …`); nothing when no row has any.
+fn breakdown(
+    out: &mut String,
+    title: &str,
+    rows: &[Row],
+    width: usize,
+    counts: impl Fn(&Row) -> &BTreeMap<&'static str, usize>,
+) {
+    let rows: Vec<&Row> = rows.iter().filter(|r| !counts(r).is_empty()).collect();
+    if rows.is_empty() {
+        return;
+    }
+    out.push_str(&format!("\n{title}:\n"));
     for r in rows {
-        let reasons: Vec<String> = r
-            .by_reason
-            .iter()
-            .map(|(k, n)| format!("{k} {n}"))
-            .collect();
+        let counts: Vec<String> = counts(r).iter().map(|(k, n)| format!("{k} {n}")).collect();
         out.push_str(&format!(
             "{:<width$} {:>5}  {}\n",
-            name(r),
+            r.label(),
             r.split.name(),
-            reasons.join(", ")
+            counts.join(", ")
         ));
     }
-    out
 }
 
 #[cfg(test)]
@@ -286,6 +363,7 @@ pub(crate) mod tests {
             sim_s: 10.0,
             p_self: None,
             samples: None,
+            self_blob: None,
             error: None,
         };
         let results = vec![
@@ -357,6 +435,7 @@ pub(crate) mod tests {
             sim_s: 10.0,
             p_self: None,
             samples: None,
+            self_blob: None,
             error: None,
         }
     }
@@ -366,6 +445,56 @@ pub(crate) mod tests {
             error: Some(why.to_owned()),
             ..ran(None, None)
         }
+    }
+
+    #[test]
+    fn two_agent_trials_count_the_blob_they_held_self() {
+        use crate::report::truth::tests::{tracks, truth};
+        let mut blobs = BlobTruth::default();
+        blobs.sim_truth(&truth(0, [320.0, 240.0], true));
+        blobs.contingency(&tracks(0, &[(1, [0.5, 0.5]), (2, [0.1, 0.9])]));
+        let of = |id| SelfBlob::of(id, &blobs);
+        assert_eq!(
+            [of(0), of(1), of(2), of(3)],
+            [
+                SelfBlob::None,
+                SelfBlob::Mine,
+                SelfBlob::NotMine,
+                SelfBlob::Unknown
+            ]
+        );
+        let c = paper(true, None).pop().unwrap();
+        assert!(c.names_blob && c.name == "mirror+human", "{c:?}");
+        let named = |b| TrialResult {
+            self_blob: Some(b),
+            ..ran(Some(Verdict::SelfAgent), Some(20.0))
+        };
+        let row = Row::new(
+            &c,
+            Split::Test,
+            vec![
+                named(SelfBlob::Mine),
+                named(SelfBlob::Mine),
+                named(SelfBlob::None),
+            ],
+        );
+        assert_eq!(
+            row.by_self_blob
+                .iter()
+                .map(|(k, v)| (*k, *v))
+                .collect::<Vec<_>>(),
+            [("mine", 2), ("none", 1)]
+        );
+        let json = serde_json::to_value(&row).unwrap();
+        assert_eq!(json["results"][0]["self_blob"], "mine");
+        assert_eq!(json["by_self_blob"]["none"], 1);
+        let plain = Row::new(&paper(true, None)[0], Split::Test, vec![ran(None, None)]);
+        let plain_json = serde_json::to_value(&plain).unwrap();
+        assert!(plain_json.get("by_self_blob").is_none(), "{plain_json}");
+        assert!(plain_json["results"][0].get("self_blob").is_none());
+        let text = table(&[plain, row]);
+        assert!(text.contains("the blob held \"self\""), "{text}");
+        assert!(text.contains("mine 2, none 1"), "{text}");
     }
 
     #[test]
