@@ -480,6 +480,8 @@ pub(crate) struct Axes<'f> {
     pub labels: (usize, usize),
     pub x_fmt: &'f dyn Fn(&f64) -> String,
     pub y_fmt: &'f dyn Fn(&f64) -> String,
+    /// Pixels left of the plot for the y labels and description.
+    pub y_label_width: u32,
 }
 
 impl<'f> Axes<'f> {
@@ -493,6 +495,7 @@ impl<'f> Axes<'f> {
             labels: (12, 6),
             x_fmt: &tick,
             y_fmt: &tick,
+            y_label_width: 78,
         }
     }
 }
@@ -519,7 +522,7 @@ pub(crate) fn panel<'a, 'b>(
         .margin(8)
         .margin_right(16)
         .x_label_area_size(46)
-        .y_label_area_size(78)
+        .y_label_area_size(axes.y_label_width)
         .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)?;
     chart
         .configure_mesh()
@@ -554,6 +557,7 @@ pub(crate) fn time_chart<'a, 'b>(
         labels: (14, 6),
         x_fmt: &|v| format!("{v:.0}"),
         y_fmt: &|v| format!("{v:.2}"),
+        y_label_width: 78,
     };
     let mut chart = panel(area, caption, &axes)?;
     chart.draw_series(ctx.spans.iter().map(|s| {

@@ -409,6 +409,11 @@ fn decision_figure(root: &Area<'_>, rows: &[Row], max_duration: f64) -> Result<(
         y_desc: "",
         labels: (14, n.max(1)),
         y_fmt: &name_at,
+        // A label of 15 px type is about 8 px a character wide.
+        y_label_width: names
+            .iter()
+            .map(|s| 8 * s.len() as u32 + 24)
+            .fold(78, u32::max),
         ..axes
     };
     let mut chart = panel(
