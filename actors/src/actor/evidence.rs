@@ -160,6 +160,9 @@ impl EvidenceNode {
         if choice != BlobChoice::Auto {
             return choice;
         }
+        if self.agents.two_agents() {
+            return BlobChoice::Contingent;
+        }
         let seen: Vec<[f64; 2]> = c
             .tracks
             .iter()
@@ -171,8 +174,6 @@ impl EvidenceNode {
                 frame = c.header.seq,
                 "two agents in view: s_v is now the blob I most likely moved"
             );
-        }
-        if self.agents.two_agents() {
             BlobChoice::Contingent
         } else {
             BlobChoice::Largest
