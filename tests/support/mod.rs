@@ -134,11 +134,17 @@ impl Proc {
             doomed.extend(children(doomed[i]));
             i += 1;
         }
-        for pid in doomed {
+        for &pid in &doomed {
             // SAFETY: kill(2) on our child and the processes it started.
             unsafe {
                 libc::kill(pid as libc::pid_t, libc::SIGKILL);
             }
+        }
+        // A descendant that is not our child (rosmaster) holds its sockets until it has
+        // exited: wait for that (at most 5 s), so that its port is free for a successor.
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while doomed[1..].iter().any(|&pid| alive(pid)) && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(20));
         }
     }
 
@@ -201,6 +207,15 @@ impl Drop for Proc {
 }
 
 /// The processes whose parent is `pid` (from /proc).
+/// Whether `pid` is a process that has not exited yet (a zombie has: its sockets are closed).
+fn alive(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
+        stat.rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().next())
+            .is_some_and(|state| state != "Z" && state != "X")
+    })
+}
+
 fn children(pid: u32) -> Vec<u32> {
     let Ok(dir) = std::fs::read_dir("/proc") else {
         return Vec::new();
