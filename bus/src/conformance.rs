@@ -17,6 +17,26 @@ use crate::{Bus, BusExt, ChannelStats, Received, Subscription};
 /// How long a check waits for a message that must come.
 pub const WAIT: Duration = Duration::from_secs(10);
 
+/// Waits until `channel`'s subscribers hear `publisher` (a Zenoh subscription reaches the
+/// publishing session a moment after it is declared); panics if they never do.
+fn heard(publisher: &dyn Bus, channel: &str) {
+    assert!(
+        publisher
+            .wait_for_subscribers(channel, WAIT)
+            .expect("asking for subscribers"),
+        "no subscriber of {channel} reached the publisher"
+    );
+}
+
+/// Every check below, in turn.
+pub fn all(publisher: &dyn Bus, subscriber: &dyn Bus, prefix: &str) {
+    delivers_in_order(publisher, subscriber, prefix);
+    patterns_match_whole_names(publisher, subscriber, prefix);
+    dropping_the_subscription_stops_delivery(publisher, subscriber, prefix);
+    typed_garbage_is_counted(publisher, subscriber, prefix);
+    subscribe_bytes_sees_what_was_published(publisher, subscriber, prefix);
+}
+
 /// Subscribes to `pattern` and forwards every (channel, payload) to the returned receiver.
 pub fn collect(bus: &dyn Bus, pattern: &str) -> (Subscription, Receiver<(String, Vec<u8>)>) {
     let (tx, rx) = mpsc::channel();
@@ -71,6 +91,7 @@ pub fn subscribe_bytes_sees_what_was_published(
         data
     };
 
+    heard(publisher, &channel);
     let fragment: Vec<u8> = (0..70_000u32).map(|i| (i % 253) as u8).collect();
     for payload in [&b""[..], b"x", b"hello bytes", &fragment] {
         publisher.publish(&channel, payload).expect("publishing");
@@ -121,6 +142,7 @@ pub fn subscribe_bytes_sees_what_was_published(
 pub fn delivers_in_order(publisher: &dyn Bus, subscriber: &dyn Bus, prefix: &str) {
     let channel = format!("{prefix}ORDER");
     let (_sub, rx) = collect(subscriber, &channel);
+    heard(publisher, &channel);
     for i in 0..50u8 {
         publisher
             .publish(&channel, &vec![i; usize::from(i) + 1])
@@ -141,6 +163,9 @@ pub fn patterns_match_whole_names(publisher: &dyn Bus, subscriber: &dyn Bus, pre
     let (_cam, cam) = collect(subscriber, &format!("{p}CAM.*"));
     let (_ab, ab) = collect(subscriber, &format!("{p}A|{p}B"));
     let (_n, numbered) = collect(subscriber, &format!(r"{p}N\d+"));
+    for name in ["CAM_RGB", "A", "B", "N12"] {
+        heard(publisher, &format!("{p}{name}"));
+    }
     // Non-matching channels go first: were they delivered, they would arrive first.
     for name in ["IMU", "AB", "CAM_RGB", "A", "CAM_DEPTH", "B", "Nx", "N12"] {
         let channel = format!("{p}{name}");
@@ -184,6 +209,7 @@ pub fn dropping_the_subscription_stops_delivery(
     // The probe is there from the start, so it sees every message, in order.
     let (_probe, probe) = collect(subscriber, &channel);
     let (sub, rx) = collect(subscriber, &channel);
+    heard(publisher, &channel);
     publisher.publish(&channel, b"1").unwrap();
     assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"1");
     drop(sub);
@@ -206,6 +232,7 @@ pub fn typed_garbage_is_counted(publisher: &dyn Bus, subscriber: &dyn Bus, prefi
             let _ = tx.send(m.msg);
         })
         .unwrap();
+    heard(publisher, &channel);
     let good = Contingency {
         header: Header {
             utime: 7,

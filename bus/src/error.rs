@@ -12,9 +12,6 @@ pub enum BusError {
          (rebuild with `--features {feature}`)"
     )]
     NotBuilt { url: String, feature: &'static str },
-    /// The URL names a backend that does not exist in this version.
-    #[error("bus URL '{url}' is not supported: {reason}")]
-    Unsupported { url: String, reason: String },
     /// A subscription pattern is not a valid regular expression.
     #[error("bad channel pattern '{pattern}': {reason}")]
     BadPattern { pattern: String, reason: String },

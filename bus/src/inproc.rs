@@ -132,11 +132,7 @@ mod tests {
     #[test]
     fn conforms() {
         let bus = InprocBus::new("inproc");
-        conformance::delivers_in_order(&*bus, &*bus, "");
-        conformance::patterns_match_whole_names(&*bus, &*bus, "");
-        conformance::dropping_the_subscription_stops_delivery(&*bus, &*bus, "");
-        conformance::typed_garbage_is_counted(&*bus, &*bus, "");
-        conformance::subscribe_bytes_sees_what_was_published(&*bus, &*bus, "");
+        conformance::all(&*bus, &*bus, "");
     }
 
     #[test]

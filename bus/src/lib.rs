@@ -10,9 +10,11 @@
 //! - `inproc` / `inproc://NAME` — in-process, no system package, the default;
 //! - `udpm://GROUP:PORT?ttl=0`, `memq://`, `file:///PATH?mode=r` — LCM through FFI to liblcm
 //!   (cargo feature `lcm`);
-//! - `zenoh…` — reserved for the Zenoh backend.
+//! - `zenoh`, `zenoh://HOST:PORT`, `zenoh://?mode=…&connect=…&listen=…&config=FILE` — Zenoh
+//!   sessions across machines (cargo feature `zenoh`; see [`zenoh::url`]).
 
 pub mod actor;
+pub mod bridge;
 pub mod conformance;
 mod error;
 mod inproc;
@@ -21,8 +23,11 @@ mod lcm;
 mod pattern;
 mod typed;
 mod url;
+#[cfg(feature = "zenoh")]
+pub mod zenoh;
 
 use std::sync::Arc;
+use std::time::Duration;
 
 pub use error::BusError;
 pub use inproc::InprocBus;
@@ -31,6 +36,8 @@ pub use lcm::{LcmBus, LcmOptions};
 pub use pattern::ChannelPattern;
 pub use typed::{BusExt, ChannelStats, DecodeReport, TypedReceived};
 pub use url::{BusUrl, Scheme};
+#[cfg(feature = "zenoh")]
+pub use zenoh::ZenohBus;
 
 /// One message as it arrives from a bus.
 #[derive(Debug, Clone)]
@@ -73,6 +80,15 @@ pub trait Bus: Send + Sync {
             pattern,
             Box::new(move |r: &Received| handler(&r.channel, &r.data)),
         )
+    }
+
+    /// Waits until a subscription matching `channel` can hear what this bus publishes on it,
+    /// at most `timeout`; whether one can. Where subscriptions take effect at once (in-process,
+    /// LCM) this returns `true` at once; a Zenoh subscription declared on another session
+    /// reaches this one a moment later, and what is published before is not delivered to it.
+    fn wait_for_subscribers(&self, channel: &str, timeout: Duration) -> Result<bool, BusError> {
+        let _ = (channel, timeout);
+        Ok(true)
     }
 
     /// The URL this bus was opened from.
@@ -126,11 +142,10 @@ pub fn check_url(url: &str) -> Result<BusUrl, BusError> {
             url: url.to_owned(),
             feature: "lcm",
         }),
-        Scheme::Zenoh => Err(BusError::Unsupported {
+        Scheme::Zenoh if cfg!(feature = "zenoh") => Ok(parsed),
+        Scheme::Zenoh => Err(BusError::NotBuilt {
             url: url.to_owned(),
-            reason: "the Zenoh backend is not part of this build yet (it is planned: \
-                     zenoh URLs are reserved for it)"
-                .to_owned(),
+            feature: "zenoh",
         }),
     }
 }
@@ -140,8 +155,22 @@ pub fn open(url: &str) -> Result<Arc<dyn Bus>, BusError> {
     let parsed = check_url(url)?;
     match parsed.scheme {
         Scheme::Inproc => Ok(InprocBus::named(&parsed.rest)),
-        _ => open_lcm(&parsed),
+        Scheme::Zenoh => open_zenoh(&parsed),
+        Scheme::Udpm | Scheme::Memq | Scheme::File => open_lcm(&parsed),
     }
+}
+
+#[cfg(feature = "zenoh")]
+fn open_zenoh(url: &BusUrl) -> Result<Arc<dyn Bus>, BusError> {
+    Ok(Arc::new(ZenohBus::open(&url.original)?))
+}
+
+#[cfg(not(feature = "zenoh"))]
+fn open_zenoh(url: &BusUrl) -> Result<Arc<dyn Bus>, BusError> {
+    Err(BusError::NotBuilt {
+        url: url.original.clone(),
+        feature: "zenoh",
+    })
 }
 
 #[cfg(feature = "lcm")]
@@ -165,8 +194,13 @@ mod tests {
     #[test]
     fn check_url_knows_what_this_build_has() {
         assert!(check_url("inproc://x").is_ok());
-        let e = check_url("zenoh").unwrap_err().to_string();
-        assert!(e.contains("not supported"), "{e}");
+        let zenoh = check_url("zenoh");
+        if cfg!(feature = "zenoh") {
+            assert!(zenoh.is_ok());
+        } else {
+            let e = zenoh.unwrap_err().to_string();
+            assert!(e.contains("rebuild with `--features zenoh`"), "{e}");
+        }
         let udpm = check_url("udpm://239.255.76.67:7667?ttl=0");
         if cfg!(feature = "lcm") {
             assert!(udpm.is_ok());

@@ -11,7 +11,7 @@ pub enum Scheme {
     Memq,
     /// `file:///PATH?mode=r|w&speed=X`: LCM's log-file provider.
     File,
-    /// `zenoh` or `zenoh://…`: reserved for the Zenoh backend.
+    /// `zenoh` or `zenoh://…`: a Zenoh session.
     Zenoh,
 }
 

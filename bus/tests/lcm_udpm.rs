@@ -34,21 +34,13 @@ fn udpm_conforms() {
     let url = format!("{}&recv_buf_size=4194304", udpm(7761));
     let (a, b) = (unlimited(&url), unlimited(&url));
     assert_eq!(a.url(), url);
-    conformance::delivers_in_order(&a, &b, "LF1_");
-    conformance::patterns_match_whole_names(&a, &b, "LF1_");
-    conformance::dropping_the_subscription_stops_delivery(&a, &b, "LF1_");
-    conformance::typed_garbage_is_counted(&a, &b, "LF1_");
-    conformance::subscribe_bytes_sees_what_was_published(&a, &b, "LF1_");
+    conformance::all(&a, &b, "LF1_");
 }
 
 #[test]
 fn memq_conforms() {
     let bus = unlimited("memq://");
-    conformance::delivers_in_order(&bus, &bus, "");
-    conformance::patterns_match_whole_names(&bus, &bus, "");
-    conformance::dropping_the_subscription_stops_delivery(&bus, &bus, "");
-    conformance::typed_garbage_is_counted(&bus, &bus, "");
-    conformance::subscribe_bytes_sees_what_was_published(&bus, &bus, "");
+    conformance::all(&bus, &bus, "");
 }
 
 #[test]

@@ -272,6 +272,11 @@ mod tests {
         let twice = "bus = \"inproc\"\n[[node]]\nname = \"a\"\nrun = [\"x\"]\n[[node]]\nname = \"a\"\nrun = [\"x\"]";
         assert!(e(twice).contains("unique"));
         assert!(e("bus = \"tcp://x\"").contains("bad bus URL"));
-        assert!(e("bus = \"zenoh\"").contains("not supported"));
+        let zenoh = LaunchFile::parse("z.toml", "bus = \"zenoh\"");
+        if cfg!(feature = "zenoh") {
+            assert!(zenoh.is_ok());
+        } else {
+            assert!(e("bus = \"zenoh\"").contains("rebuild with `--features zenoh`"));
+        }
     }
 }
