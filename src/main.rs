@@ -9,8 +9,13 @@ use clap::{Parser, Subcommand};
 #[derive(Parser)]
 #[command(name = "selfother", version, about, long_about = None)]
 struct Cli {
-    /// Log filter, as RUST_LOG (e.g. `info`, `bus=debug`).
-    #[arg(long, global = true, default_value = "info", env = "SELFOTHER_LOG")]
+    /// Log filter, as RUST_LOG (e.g. `info`, `bus=debug`, `info,zenoh=info`).
+    #[arg(
+        long,
+        global = true,
+        default_value = "info,zenoh=warn",
+        env = "SELFOTHER_LOG"
+    )]
     log: String,
     #[command(subcommand)]
     command: Command,
@@ -38,6 +43,10 @@ enum Command {
     Launch(cli::launch::Args),
     /// The actors and the channels between them (text or Graphviz); checks every input has a writer.
     Graph(cli::graph::Args),
+    /// A Zenoh router in this process, for actors on several machines (feature `zenoh`).
+    Router(cli::router::Args),
+    /// Bridge two buses both ways (LCM <-> Zenoh), without echo loops.
+    Bridge(cli::bridge::Args),
     /// Run one actor as this process, on a bus.
     #[command(subcommand)]
     Actor(cli::actor::Actor),
@@ -62,6 +71,8 @@ fn main() -> std::process::ExitCode {
         Command::TrainContingency(a) => cli::train_contingency::run(a),
         Command::Launch(a) => cli::launch::run(a),
         Command::Graph(a) => cli::graph::run(a),
+        Command::Router(a) => cli::router::run(a),
+        Command::Bridge(a) => cli::bridge::run(a),
         Command::Actor(a) => cli::actor::run(a),
         Command::Bench(b) => cli::bench::run(b),
         Command::Sim(a) => cli::sim::run(a),

@@ -178,6 +178,38 @@ fn a_client_started_before_its_router_finds_it() {
 }
 
 #[test]
+fn clients_find_their_router_again_after_it_restarts() {
+    let (router, endpoint) = router();
+    let (a, b) = (client(&endpoint, "restart"), client(&endpoint, "restart"));
+    let (_sub, rx) = collect(&b, "AFTER");
+    assert!(a.wait_for_subscribers("AFTER", WAIT).unwrap());
+    a.publish("AFTER", b"before").unwrap();
+    assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"before");
+    drop(router);
+    // While it is away, publishing is not an error (the message goes nowhere).
+    a.publish("AFTER", b"lost").unwrap();
+    let _router = Router::start(std::slice::from_ref(&endpoint), None).unwrap();
+    // Both clients reconnect, b's subscription is declared again, a's messages reach it.
+    assert!(
+        a.wait_for_subscribers("AFTER", Duration::from_secs(60))
+            .unwrap(),
+        "the subscription never came back"
+    );
+    a.publish("AFTER", b"again").unwrap();
+    loop {
+        match rx
+            .recv_timeout(WAIT)
+            .expect("nothing after the restart")
+            .1
+            .as_slice()
+        {
+            b"again" => break,
+            other => assert_eq!(other, b"lost"),
+        }
+    }
+}
+
+#[test]
 fn bad_urls_and_channels_are_clear_errors() {
     for (url, needle) in [
         ("zenoh://?mode=boss", "mode must be"),

@@ -18,6 +18,10 @@ pub struct Args {
     /// Start the nodes of this host (without it: the nodes that name no host).
     #[arg(long, conflicts_with = "all_hosts")]
     host: Option<String>,
+    /// The bus for every node instead of the file's (e.g. the Zenoh router's address this host
+    /// reaches: `zenoh://198.18.0.1:7447`), so one file serves every host.
+    #[arg(long, value_name = "URL")]
+    bus: Option<String>,
     /// Start every node, whatever its host: the whole system on this machine.
     #[arg(long)]
     all_hosts: bool,
@@ -35,7 +39,15 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let mut file = LaunchFile::load(&a.file)?;
+    // With --bus the file's own bus need not be one this binary has.
+    let mut file = match a.bus {
+        Some(_) => LaunchFile::load_any_bus(&a.file)?,
+        None => LaunchFile::load(&a.file)?,
+    };
+    if let Some(url) = a.bus {
+        bus::check_url(&url).with_context(|| format!("--bus {url}"))?;
+        file.bus = url;
+    }
     let trial = Trial {
         scene: a.scene.map(|s| s.name().to_owned()),
         seed: a.seed,

@@ -2,6 +2,7 @@
 
 pub mod actor;
 pub mod bench;
+pub mod bridge;
 pub mod config;
 pub mod demo;
 pub mod experiment;
@@ -11,6 +12,7 @@ pub mod log_info;
 pub mod record;
 pub mod replay;
 pub mod ros1;
+pub mod router;
 pub mod sim;
 pub mod train_contingency;
 

@@ -14,6 +14,11 @@
 //! env = { SELFOTHER_LOG = "debug" }
 //!
 //! [[node]]
+//! name = "router"
+//! run = ["router", "--listen", "tcp/0.0.0.0:7447"]
+//! with_bus = false                    # a selfother command that takes no `--bus`
+//!
+//! [[node]]
 //! name = "logger"
 //! exec = ["lcm-logger", "--lcm-url=udpm://239.255.76.67:7667?ttl=0", "run.lcm"]  # any program
 //! ```
@@ -50,6 +55,9 @@ pub struct Node {
     pub run: Option<Vec<String>>,
     /// Any other program and its arguments.
     pub exec: Option<Vec<String>>,
+    /// Whether a `run` command is given `--bus BUS` (`false` for `router`, which has none).
+    #[serde(default = "yes")]
+    pub with_bus: bool,
     /// Start only under `--host HOST`; without a host, only when no `--host` is given.
     pub host: Option<String>,
     /// Restart after a failure (non-zero exit or a signal).
@@ -62,6 +70,9 @@ pub struct Node {
     pub env: BTreeMap<String, String>,
 }
 
+fn yes() -> bool {
+    true
+}
 fn default_stop_timeout_ms() -> u64 {
     3000
 }
@@ -183,7 +194,12 @@ impl Node {
                 args: run
                     .iter()
                     .cloned()
-                    .chain(["--bus".to_owned(), bus.to_owned()])
+                    .chain(
+                        self.with_bus
+                            .then(|| ["--bus".to_owned(), bus.to_owned()])
+                            .into_iter()
+                            .flatten(),
+                    )
                     .collect(),
             },
             (None, Some(exec)) => CommandLine {
@@ -211,15 +227,20 @@ mod tests {
         [[node]]
         name = "echo"
         exec = ["echo", "hi"]
+        [[node]]
+        name = "router"
+        run = ["router"]
+        with_bus = false
     "#;
 
     #[test]
     fn parses_and_filters_by_host() {
         let f = LaunchFile::parse("t.toml", OK).unwrap();
         assert_eq!(f.stop_timeout_ms, 3000);
-        assert_eq!(f.nodes.len(), 2);
+        assert_eq!(f.nodes.len(), 3);
         assert_eq!(f.nodes_for(Some("robot"))[0].name, "sim");
         assert_eq!(f.nodes_for(None)[0].name, "echo");
+        assert_eq!(f.nodes[2].command_line("s", "zenoh").args, ["router"]);
         assert!(f.nodes_for(Some("other")).is_empty());
         let c = f.nodes[0].command_line("/bin/selfother", "inproc");
         assert_eq!(c.program, "/bin/selfother");
@@ -234,8 +255,6 @@ mod tests {
         );
     }
 
-    /// (They name LCM buses: with the `lcm` feature only.)
-    #[cfg(feature = "lcm")]
     #[test]
     fn the_launch_files_in_the_repository_parse_and_their_commands_are_valid() {
         use clap::Parser;
@@ -246,7 +265,8 @@ mod tests {
             if path.extension() != Some("toml".as_ref()) {
                 continue;
             }
-            let f = LaunchFile::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            // Their buses may need backends this build lacks (LCM, Zenoh): not checked here.
+            let f = LaunchFile::load_any_bus(&path).unwrap_or_else(|e| panic!("{e}"));
             for n in f.nodes.iter().filter(|n| n.run.is_some()) {
                 let c = n.command_line("selfother", &f.bus);
                 let argv = std::iter::once("selfother".to_owned()).chain(c.args.clone());

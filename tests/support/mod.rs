@@ -4,6 +4,8 @@
 
 #![allow(dead_code)]
 
+pub mod netns;
+
 use std::io::{BufRead, BufReader};
 use std::os::unix::process::CommandExt;
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -97,7 +99,7 @@ impl Proc {
     /// `selfother ARGS`.
     pub fn selfother(name: &str, args: &[&str], env: &[(String, String)]) -> Self {
         let mut env = env.to_vec();
-        env.push(("SELFOTHER_LOG".into(), "info".into()));
+        env.push(("SELFOTHER_LOG".into(), "info,zenoh=warn".into()));
         Self::spawn(name, env!("CARGO_BIN_EXE_selfother"), args, &env)
     }
 
@@ -206,7 +208,6 @@ impl Drop for Proc {
     }
 }
 
-/// The processes whose parent is `pid` (from /proc).
 /// Whether `pid` is a process that has not exited yet (a zombie has: its sockets are closed).
 fn alive(pid: u32) -> bool {
     std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
@@ -216,6 +217,7 @@ fn alive(pid: u32) -> bool {
     })
 }
 
+/// The processes whose parent is `pid` (from /proc).
 fn children(pid: u32) -> Vec<u32> {
     let Ok(dir) = std::fs::read_dir("/proc") else {
         return Vec::new();

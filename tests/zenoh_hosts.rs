@@ -1,0 +1,251 @@
+//! The system over Zenoh on several hosts, for real: three network namespaces of the test's
+//! own (`hub`, `robot`, `workstation`; veth links, 198.18.0.0/24, no default route, the robot
+//! and the workstation unable to reach each other), each running `selfother launch
+//! launch/pipeline-zenoh.toml --host NAME` with `--bus` naming the router's address that host
+//! reaches. The mirror trial ends "self" and the other robot "other"; the log recorded on the
+//! hub, replayed on one machine through fresh actors, gives its `SELF_EVIDENCE` bit for bit.
+//!
+//! Needs root (namespaces): elsewhere each test says so and passes without running.
+
+#![cfg(feature = "zenoh")]
+
+mod support;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use bus::{BusExt, ChannelStats};
+use eventlog::{Item, LogReader};
+use lcmtypes::selfother::{ActorStatus, SelfEvidence};
+use lcmtypes::Message;
+use support::netns::Hosts;
+use support::Proc;
+
+const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/launch/pipeline-zenoh.toml");
+const EXE: &str = env!("CARGO_BIN_EXE_selfother");
+const LEAVES: [&str; 2] = ["robot", "workstation"];
+
+fn dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The three hosts, or `None` (with the reason printed) where the kernel refuses.
+fn hosts(tag: &str) -> Option<Hosts> {
+    match Hosts::star(tag, "hub", &LEAVES) {
+        Ok(h) => Some(h),
+        Err(e) => {
+            eprintln!("SKIPPED: this test needs network namespaces, which were refused here: {e}");
+            None
+        }
+    }
+}
+
+/// `selfother ARGS` in `host`'s namespace.
+fn selfother_in(hosts: &Hosts, host: &str, args: &[&str]) -> Proc {
+    let mut argv = hosts.exec_in(host);
+    argv.push(EXE.to_owned());
+    argv.extend(args.iter().map(|a| a.to_string()));
+    let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
+    Proc::spawn(
+        host,
+        "ip",
+        &argv,
+        &[("SELFOTHER_LOG".into(), "warn".into())],
+    )
+}
+
+/// The router's address as `leaf` reaches it.
+fn router_url(hosts: &Hosts, leaf: &str) -> String {
+    format!("zenoh://{}:7447", hosts.hub_addr(leaf))
+}
+
+/// The payloads on `channel` in a log, in order.
+fn logged(path: &Path, channel: &str) -> Vec<Vec<u8>> {
+    let mut r = LogReader::open(path).unwrap();
+    let mut out = Vec::new();
+    while let Some(item) = r.next_item().unwrap() {
+        if let Item::Event { event, .. } = item {
+            if event.channel == channel {
+                out.push(event.data);
+            }
+        }
+    }
+    out
+}
+
+fn last_verdict(evidence: &[Vec<u8>]) -> SelfEvidence {
+    SelfEvidence::decode(evidence.last().expect("some SELF_EVIDENCE")).unwrap()
+}
+
+/// Waits until each of `actors` has published an `ACTOR_STATUS` on `url` (then it listens).
+fn await_status(url: &str, actors: &[&str]) {
+    let bus = bus::ZenohBus::open(url).unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let _s = bus
+        .subscribe_msg::<ActorStatus, _>("ACTOR_STATUS", ChannelStats::new(), move |m| {
+            let _ = tx.send(m.msg.actor);
+        })
+        .unwrap();
+    let mut missing = actors.to_vec();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !missing.is_empty() {
+        assert!(Instant::now() < deadline, "no status from {missing:?}");
+        if let Ok(a) = rx.recv_timeout(Duration::from_millis(100)) {
+            missing.retain(|m| *m != a);
+        }
+    }
+}
+
+/// One trial of `scene` over the three hosts, recorded on the hub to `out/run.lcm`.
+fn trial(hosts: &Hosts, scene: &str, out: &Path) {
+    let out_arg = out.to_str().unwrap();
+    let mut hub = selfother_in(
+        hosts,
+        "hub",
+        &["launch", FILE, "--host", "hub", "--out", out_arg],
+    );
+    assert!(
+        hub.until("recording", Duration::from_secs(60)),
+        "the hub's recorder never started:\n{}",
+        hub.text()
+    );
+    let ws_bus = router_url(hosts, "workstation");
+    let mut ws = selfother_in(
+        hosts,
+        "workstation",
+        &["launch", FILE, "--host", "workstation", "--bus", &ws_bus],
+    );
+    let robot_bus = router_url(hosts, "robot");
+    let mut robot = selfother_in(
+        hosts,
+        "robot",
+        &[
+            "launch", FILE, "--host", "robot", "--bus", &robot_bus, "--scene", scene,
+        ],
+    );
+    let status = robot.wait(Duration::from_secs(600));
+    assert!(status.success(), "robot: {status}\n{}", robot.text());
+    assert!(ws.interrupt().success(), "workstation:\n{}", ws.text());
+    assert!(hub.interrupt().success(), "hub:\n{}", hub.text());
+}
+
+#[test]
+fn three_hosts_decide_and_the_hub_log_replays_bit_for_bit_on_one_machine() {
+    let Some(hosts) = hosts("a") else { return };
+    // The robot and the workstation reach only the hub.
+    assert!(hosts.routes("robot", &hosts.hub_addr("robot")));
+    assert!(!hosts.routes("robot", &hosts.addr("workstation")));
+    assert!(!hosts.routes("workstation", &hosts.addr("robot")));
+
+    let d = dir("zenoh_hosts");
+    let mirror = d.join("mirror");
+    trial(&hosts, "mirror", &mirror);
+    let live = logged(&mirror.join("run.lcm"), "SELF_EVIDENCE");
+    let e = last_verdict(&live);
+    assert_eq!(
+        e.verdict,
+        SelfEvidence::VERDICT_SELF,
+        "mirror: {}",
+        e.reason
+    );
+
+    let robot = d.join("robot");
+    trial(&hosts, "robot", &robot);
+    let e = last_verdict(&logged(&robot.join("run.lcm"), "SELF_EVIDENCE"));
+    assert_eq!(
+        e.verdict,
+        SelfEvidence::VERDICT_OTHER,
+        "robot: {}",
+        e.reason
+    );
+    drop(hosts);
+
+    // The mirror's camera and joints, replayed on this machine through a router on loopback
+    // and fresh actors, as the workstation's and the robot's ran them.
+    let endpoint = format!("tcp/127.0.0.1:{}", support::port());
+    let bus = format!("zenoh://{}", endpoint.trim_start_matches("tcp/"));
+    let _router = Proc::selfother("router", &["router", "--listen", &endpoint], &[]);
+    let replayed_log = d.join("replayed.lcm");
+    let replayed_arg = replayed_log.to_str().unwrap();
+    let mut recorder = Proc::selfother(
+        "recorder",
+        &[
+            "record",
+            "--bus",
+            &bus,
+            "-o",
+            replayed_arg,
+            "--channel",
+            "SELF_EVIDENCE",
+        ],
+        &[],
+    );
+    assert!(
+        recorder.until("recording", Duration::from_secs(60)),
+        "{}",
+        recorder.text()
+    );
+    let mut actors: Vec<Proc> = [
+        &["actor", "perception"][..],
+        &["actor", "contingency"],
+        &["actor", "forward-model"],
+        &["actor", "inference", "--seed", "1"],
+        &["actor", "evidence"],
+    ]
+    .iter()
+    .map(|args| {
+        let mut args = args.to_vec();
+        args.extend(["--bus", &bus]);
+        Proc::selfother(args[1], &args, &[])
+    })
+    .collect();
+    await_status(
+        &bus,
+        &[
+            "perception",
+            "contingency",
+            "forward-model",
+            "inference",
+            "evidence",
+        ],
+    );
+    let mirror_log = mirror.join("run.lcm");
+    let mut replay = Proc::selfother(
+        "replay",
+        &[
+            "replay",
+            mirror_log.to_str().unwrap(),
+            "--bus",
+            &bus,
+            "--channel",
+            "JOINT_STATE|CAMERA_RGB",
+            "--speed",
+            "0.5",
+        ],
+        &[],
+    );
+    assert!(
+        replay.wait(Duration::from_secs(600)).success(),
+        "{}",
+        replay.text()
+    );
+    // The last frame's answer, then the rest.
+    std::thread::sleep(Duration::from_secs(3));
+    for a in &mut actors {
+        a.interrupt();
+    }
+    assert!(recorder.interrupt().success(), "{}", recorder.text());
+    let replayed = logged(&replayed_log, "SELF_EVIDENCE");
+    assert_eq!(replayed.len(), live.len(), "one SELF_EVIDENCE per frame");
+    for (i, (a, b)) in live.iter().zip(&replayed).enumerate() {
+        assert!(
+            a == b,
+            "SELF_EVIDENCE {i} differs:\nlive     {:?}\nreplayed {:?}",
+            SelfEvidence::decode(a),
+            SelfEvidence::decode(b)
+        );
+    }
+}
