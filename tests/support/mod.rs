@@ -103,6 +103,19 @@ impl Proc {
         Self::spawn(name, env!("CARGO_BIN_EXE_selfother"), args, &env)
     }
 
+    /// Its process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// The first child process whose command line contains `word` (a node of a launcher).
+    pub fn child_running(&self, word: &str) -> Option<u32> {
+        children(self.child.id()).into_iter().find(|&pid| {
+            std::fs::read(format!("/proc/{pid}/cmdline"))
+                .is_ok_and(|c| String::from_utf8_lossy(&c).split('\0').any(|a| a == word))
+        })
+    }
+
     /// Everything it printed so far.
     pub fn text(&self) -> String {
         self.output.lock().unwrap().join("\n")
