@@ -1,5 +1,6 @@
 //! `selfother bench …`: benchmarks that print a table (not timed tests).
 
+mod buses;
 mod codec;
 mod lcm;
 mod peer;
@@ -19,6 +20,10 @@ pub enum Bench {
     /// loopback udpm (100 B and a 921,600-byte image), and encoding/decoding speed.
     /// Needs the `lcm` feature, cc, pkg-config, lcm-gen and liblcm-dev.
     Lcm(lcm::Args),
+    /// The buses side by side: in-process, LCM udpm, Zenoh through a router, and the
+    /// udpm -> Zenoh bridge; latency (p50, p99) and throughput for a JOINT_STATE-sized message
+    /// and a 921,600-byte frame, and a 30 Hz frame stream. On loopback.
+    Buses(buses::Args),
     /// The whole in-process pipeline in lock-step: times real time, frames per second,
     /// memory along a trial, and the paper suite's wall time estimated.
     Pipeline(pipeline::Args),
@@ -32,6 +37,7 @@ pub enum Bench {
 pub fn run(b: Bench) -> anyhow::Result<()> {
     match b {
         Bench::Lcm(args) => lcm::run(args),
+        Bench::Buses(args) => buses::run(args),
         Bench::Pipeline(args) => pipeline::run(args),
         Bench::Ros1(args) => ros1::run(args),
     }

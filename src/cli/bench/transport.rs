@@ -178,12 +178,24 @@ impl Shared<LatState> {
 /// one was handled, and records publish→handler latencies of the last `count`.
 pub fn latency(url: &str, size: usize, count: u64, warmup: u64) -> anyhow::Result<Latency> {
     let bus = bus::open(url)?;
+    latency_between(&*bus, &*bus, size, count, warmup)
+}
+
+/// As [`latency`], from `publisher` to `subscriber` (two sessions, a bridge between…).
+pub fn latency_between(
+    publisher: &dyn bus::Bus,
+    subscriber: &dyn bus::Bus,
+    size: usize,
+    count: u64,
+    warmup: u64,
+) -> anyhow::Result<Latency> {
+    let url = publisher.url().to_owned();
     let epoch = Instant::now();
     let tag = tag(size, 0x4c41_5400_0000_0000);
     let shared = Shared::new(LatState::default());
     let sub = {
         let shared = Arc::clone(&shared);
-        bus.subscribe_bytes(
+        subscriber.subscribe_bytes(
             LAT_CHANNEL,
             Box::new(move |_: &Arc<str>, data: &[u8]| {
                 let t = epoch.elapsed().as_nanos() as u64;
@@ -195,10 +207,12 @@ pub fn latency(url: &str, size: usize, count: u64, warmup: u64) -> anyhow::Resul
             }),
         )?
     };
+    heard(publisher, LAT_CHANNEL)?;
     let mut buf = payload(size, tag)?;
     let out = shared.run(count, warmup, |seq| {
         stamp(&mut buf, seq, epoch.elapsed().as_nanos() as u64);
-        bus.publish(LAT_CHANNEL, &buf)
+        publisher
+            .publish(LAT_CHANNEL, &buf)
             .with_context(|| format!("publishing on {url}"))
     })?;
     drop(sub);
@@ -241,6 +255,64 @@ pub fn typed_latency(url: &str, count: u64, warmup: u64) -> anyhow::Result<Laten
     Ok(out)
 }
 
+/// Waits until the subscriber of `channel` hears `publisher` (a Zenoh subscription takes a
+/// moment to reach another session).
+fn heard(publisher: &dyn bus::Bus, channel: &str) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        publisher.wait_for_subscribers(channel, Duration::from_secs(10))?,
+        "no subscriber of {channel} reached {}",
+        publisher.url()
+    );
+    Ok(())
+}
+
+/// Publishes `count` messages of `size` bytes at `hz` (paced by the clock, not by arrivals)
+/// and counts those that arrive: a camera stream on an idle link.
+pub fn paced(
+    publisher: &dyn bus::Bus,
+    subscriber: &dyn bus::Bus,
+    size: usize,
+    hz: f64,
+    count: u64,
+) -> anyhow::Result<Throughput> {
+    let epoch = Instant::now();
+    let tag = tag(size, 0x5041_4345_0000_0000);
+    let shared = Shared::new(TputState::default());
+    let sub = {
+        let shared = Arc::clone(&shared);
+        subscriber.subscribe_bytes(
+            TPUT_CHANNEL,
+            Box::new(move |_: &Arc<str>, data: &[u8]| {
+                if header(data).is_some_and(|(t, _, _)| t == tag) {
+                    let mut st = shared.lock();
+                    st.received += 1;
+                    st.last_recv_ns = epoch.elapsed().as_nanos() as u64;
+                }
+            }),
+        )?
+    };
+    heard(publisher, TPUT_CHANNEL)?;
+    let mut buf = payload(size, tag)?;
+    let period = Duration::from_secs_f64(1.0 / hz);
+    let t0 = Instant::now();
+    for seq in 0..count {
+        let due = t0 + period * seq as u32;
+        std::thread::sleep(due.saturating_duration_since(Instant::now()));
+        stamp(&mut buf, seq, epoch.elapsed().as_nanos() as u64);
+        publisher.publish(TPUT_CHANNEL, &buf)?;
+    }
+    std::thread::sleep(Duration::from_secs(1));
+    let st = shared.lock();
+    let out = Throughput {
+        sent: count,
+        received: st.received,
+        elapsed_ns: t0.elapsed().as_nanos() as u64,
+    };
+    drop(st);
+    drop(sub);
+    Ok(out)
+}
+
 #[derive(Default)]
 struct TputState {
     received: u64,
@@ -252,14 +324,26 @@ struct TputState {
 /// Publishes `count` messages of `size` bytes on `url`, keeping at most `window` in flight
 /// (published but not yet handled), and counts what arrives.
 pub fn throughput(url: &str, size: usize, count: u64, window: u64) -> anyhow::Result<Throughput> {
-    anyhow::ensure!(window >= 1, "the window must be at least 1");
     let bus = bus::open(url)?;
+    throughput_between(&*bus, &*bus, size, count, window)
+}
+
+/// As [`throughput`], from `publisher` to `subscriber`.
+pub fn throughput_between(
+    publisher: &dyn bus::Bus,
+    subscriber: &dyn bus::Bus,
+    size: usize,
+    count: u64,
+    window: u64,
+) -> anyhow::Result<Throughput> {
+    anyhow::ensure!(window >= 1, "the window must be at least 1");
+    let url = publisher.url().to_owned();
     let epoch = Instant::now();
     let tag = tag(size, 0x5450_5554_0000_0000);
     let shared = Shared::new(TputState::default());
     let sub = {
         let shared = Arc::clone(&shared);
-        bus.subscribe_bytes(
+        subscriber.subscribe_bytes(
             TPUT_CHANNEL,
             Box::new(move |_: &Arc<str>, data: &[u8]| {
                 let t = epoch.elapsed().as_nanos() as u64;
@@ -277,6 +361,7 @@ pub fn throughput(url: &str, size: usize, count: u64, window: u64) -> anyhow::Re
             }),
         )?
     };
+    heard(publisher, TPUT_CHANNEL)?;
     let mut buf = payload(size, tag)?;
     // Messages below this sequence number count as done (received or lost).
     let mut floor = 0u64;
@@ -292,7 +377,8 @@ pub fn throughput(url: &str, size: usize, count: u64, window: u64) -> anyhow::Re
         }
         drop(st);
         stamp(&mut buf, seq, epoch.elapsed().as_nanos() as u64);
-        bus.publish(TPUT_CHANNEL, &buf)
+        publisher
+            .publish(TPUT_CHANNEL, &buf)
             .with_context(|| format!("publishing on {url}"))?;
     }
     let mut st = shared.lock();
