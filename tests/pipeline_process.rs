@@ -10,6 +10,8 @@
 
 #![cfg(feature = "lcm")]
 
+mod support;
+
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -17,7 +19,6 @@ use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use bus::{Bus, BusExt, ChannelStats, LcmBus};
-use eventlog::{Item, LogReader};
 use lcmtypes::selfother::{ActorStatus, MdnModel, SelfEvidence, TrainingSet};
 use lcmtypes::Message;
 
@@ -141,20 +142,6 @@ fn await_actors(bus: &LcmBus) {
     }
 }
 
-/// The payloads on `channel` in a log, in order.
-fn logged(path: &Path, channel: &str) -> Vec<Vec<u8>> {
-    let mut r = LogReader::open(path).unwrap();
-    let mut out = Vec::new();
-    while let Some(item) = r.next_item().unwrap() {
-        if let Item::Event { event, .. } = item {
-            if event.channel == channel {
-                out.push(event.data);
-            }
-        }
-    }
-    out
-}
-
 fn verdict(evidence: &[Vec<u8>]) -> (i8, String) {
     let last = SelfEvidence::decode(evidence.last().expect("some SELF_EVIDENCE")).unwrap();
     (last.verdict, last.reason)
@@ -204,13 +191,13 @@ fn mirror_is_self_robot_is_other_and_the_replay_matches_bit_for_bit() {
     let d = dir("pipeline_process");
     let mirror_log = d.join("mirror.lcm");
     live_trial("mirror", 7681, &mirror_log);
-    let live = logged(&mirror_log, "SELF_EVIDENCE");
+    let live = support::logged(&mirror_log, "SELF_EVIDENCE");
     let (v, reason) = verdict(&live);
     assert_eq!(v, SelfEvidence::VERDICT_SELF, "{reason}");
 
     let robot_log = d.join("robot.lcm");
     live_trial("robot", 7682, &robot_log);
-    let (v, reason) = verdict(&logged(&robot_log, "SELF_EVIDENCE"));
+    let (v, reason) = verdict(&support::logged(&robot_log, "SELF_EVIDENCE"));
     assert_eq!(v, SelfEvidence::VERDICT_OTHER, "{reason}");
 
     // Replay the mirror's sensors only, through fresh actors on another group.
@@ -268,7 +255,7 @@ fn mirror_is_self_robot_is_other_and_the_replay_matches_bit_for_bit() {
         a.stop();
     }
     recorder.stop();
-    let replayed = logged(&replayed_log, "SELF_EVIDENCE");
+    let replayed = support::logged(&replayed_log, "SELF_EVIDENCE");
     assert_eq!(replayed.len(), live.len(), "one SELF_EVIDENCE per frame");
     for (i, (a, b)) in live.iter().zip(&replayed).enumerate() {
         assert!(

@@ -68,6 +68,8 @@
 
 #![cfg(all(feature = "lcm", feature = "ros1"))]
 
+mod support;
+
 use std::collections::BTreeSet;
 use std::io::{BufRead, BufReader};
 use std::os::unix::process::CommandExt;
@@ -77,7 +79,6 @@ use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use bus::{Bus, BusExt, ChannelStats, LcmBus};
-use eventlog::{Item, LogReader};
 use lcmtypes::selfother::{ActorStatus, JointState, SelfEvidence, VisualFeatures};
 use lcmtypes::Message;
 
@@ -443,27 +444,13 @@ fn await_subscribers(env: &Env, nodes: &[&str]) {
     }
 }
 
-/// The payloads on `channel` in a log, in order.
-fn logged(path: &Path, channel: &str) -> Vec<Vec<u8>> {
-    let mut r = LogReader::open(path).unwrap();
-    let mut out = Vec::new();
-    while let Some(item) = r.next_item().unwrap() {
-        if let Item::Event { event, .. } = item {
-            if event.channel == channel {
-                out.push(event.data);
-            }
-        }
-    }
-    out
-}
-
 /// The stamps of the sensor messages the actors were given: joint states and frames.
 fn inputs(path: &Path) -> (BTreeSet<i64>, BTreeSet<i64>) {
-    let js = logged(path, "JOINT_STATE")
+    let js = support::logged(path, "JOINT_STATE")
         .iter()
         .map(|d| JointState::decode(d).unwrap().header.utime)
         .collect();
-    let frames = logged(path, "VISUAL_FEATURES")
+    let frames = support::logged(path, "VISUAL_FEATURES")
         .iter()
         .map(|d| VisualFeatures::decode(d).unwrap().header.utime)
         .collect();
@@ -597,7 +584,7 @@ fn a_rosbag_of_the_fake_tiago_played_into_the_bridge_gives_the_live_verdict() {
     };
     let status = play.wait(Duration::from_secs(300));
     assert!(status.success(), "rosbag play: {}", play.text());
-    let live: Vec<Vec<u8>> = logged(&live_log, "SELF_EVIDENCE");
+    let live: Vec<Vec<u8>> = support::logged(&live_log, "SELF_EVIDENCE");
     // Until every frame is answered (or nothing more comes for 10 s).
     let mut answered = 0;
     while answered < live.len() && answers.recv_timeout(Duration::from_secs(10)).is_ok() {
@@ -610,7 +597,7 @@ fn a_rosbag_of_the_fake_tiago_played_into_the_bridge_gives_the_live_verdict() {
     drop(core);
 
     // Compare.
-    let replayed = logged(&replay_log, "SELF_EVIDENCE");
+    let replayed = support::logged(&replay_log, "SELF_EVIDENCE");
     let decode = |v: &[Vec<u8>]| -> Vec<SelfEvidence> {
         v.iter().map(|d| SelfEvidence::decode(d).unwrap()).collect()
     };
@@ -643,8 +630,8 @@ fn a_rosbag_of_the_fake_tiago_played_into_the_bridge_gives_the_live_verdict() {
     };
     let (live_d, replay_d) = (decision(&live_e), decision(&replay_e));
     let (live_cmd, replay_cmd) = (
-        logged(&live_log, "ARM_VELOCITY_CMD"),
-        logged(&replay_log, "ARM_VELOCITY_CMD"),
+        support::logged(&live_log, "ARM_VELOCITY_CMD"),
+        support::logged(&replay_log, "ARM_VELOCITY_CMD"),
     );
     let cmd_same = live_cmd
         .iter()

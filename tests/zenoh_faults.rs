@@ -13,39 +13,15 @@ mod support;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use eventlog::{Item, LogReader};
 use lcmtypes::selfother::SelfEvidence;
 use lcmtypes::Message;
 use support::netns::Hosts;
-use support::Proc;
 
 const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/launch/pipeline-zenoh.toml");
-const EXE: &str = env!("CARGO_BIN_EXE_selfother");
-
-fn selfother_in(hosts: &Hosts, host: &str, args: &[&str]) -> Proc {
-    let mut argv = hosts.exec_in(host);
-    argv.push(EXE.to_owned());
-    argv.extend(args.iter().map(|a| a.to_string()));
-    let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
-    Proc::spawn(
-        host,
-        "ip",
-        &argv,
-        &[("SELFOTHER_LOG".into(), "warn".into())],
-    )
-}
 
 fn last_evidence(log: &Path) -> SelfEvidence {
-    let mut r = LogReader::open(log).unwrap();
-    let mut last = None;
-    while let Some(item) = r.next_item().unwrap() {
-        if let Item::Event { event, .. } = item {
-            if event.channel == "SELF_EVIDENCE" {
-                last = Some(event.data);
-            }
-        }
-    }
-    SelfEvidence::decode(&last.expect("some SELF_EVIDENCE")).unwrap()
+    let all = support::logged(log, "SELF_EVIDENCE");
+    SelfEvidence::decode(all.last().expect("some SELF_EVIDENCE")).unwrap()
 }
 
 fn kill(pid: u32) {
@@ -66,8 +42,7 @@ fn a_cut_link_a_killed_router_and_a_killed_actor_are_reported_and_the_mirror_sti
     };
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("zenoh_faults");
     let _ = std::fs::remove_dir_all(&out);
-    let mut hub = selfother_in(
-        &hosts,
+    let mut hub = hosts.selfother(
         "hub",
         &[
             "launch",
@@ -85,14 +60,12 @@ fn a_cut_link_a_killed_router_and_a_killed_actor_are_reported_and_the_mirror_sti
     );
     let bus = |leaf: &str| format!("zenoh://{}:7447", hosts.hub_addr(leaf));
     let ws_bus = bus("workstation");
-    let mut ws = selfother_in(
-        &hosts,
+    let mut ws = hosts.selfother(
         "workstation",
         &["launch", FILE, "--host", "workstation", "--bus", &ws_bus],
     );
     let robot_bus = bus("robot");
-    let mut robot = selfother_in(
-        &hosts,
+    let mut robot = hosts.selfother(
         "robot",
         &[
             "launch", FILE, "--host", "robot", "--bus", &robot_bus, "--scene", "mirror",

@@ -15,14 +15,12 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use bus::{BusExt, ChannelStats};
-use eventlog::{Item, LogReader};
 use lcmtypes::selfother::{ActorStatus, SelfEvidence};
 use lcmtypes::Message;
 use support::netns::Hosts;
 use support::Proc;
 
 const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/launch/pipeline-zenoh.toml");
-const EXE: &str = env!("CARGO_BIN_EXE_selfother");
 const LEAVES: [&str; 2] = ["robot", "workstation"];
 
 fn dir(name: &str) -> PathBuf {
@@ -43,37 +41,9 @@ fn hosts(tag: &str) -> Option<Hosts> {
     }
 }
 
-/// `selfother ARGS` in `host`'s namespace.
-fn selfother_in(hosts: &Hosts, host: &str, args: &[&str]) -> Proc {
-    let mut argv = hosts.exec_in(host);
-    argv.push(EXE.to_owned());
-    argv.extend(args.iter().map(|a| a.to_string()));
-    let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
-    Proc::spawn(
-        host,
-        "ip",
-        &argv,
-        &[("SELFOTHER_LOG".into(), "warn".into())],
-    )
-}
-
 /// The router's address as `leaf` reaches it.
 fn router_url(hosts: &Hosts, leaf: &str) -> String {
     format!("zenoh://{}:7447", hosts.hub_addr(leaf))
-}
-
-/// The payloads on `channel` in a log, in order.
-fn logged(path: &Path, channel: &str) -> Vec<Vec<u8>> {
-    let mut r = LogReader::open(path).unwrap();
-    let mut out = Vec::new();
-    while let Some(item) = r.next_item().unwrap() {
-        if let Item::Event { event, .. } = item {
-            if event.channel == channel {
-                out.push(event.data);
-            }
-        }
-    }
-    out
 }
 
 fn last_verdict(evidence: &[Vec<u8>]) -> SelfEvidence {
@@ -102,25 +72,19 @@ fn await_status(url: &str, actors: &[&str]) {
 /// One trial of `scene` over the three hosts, recorded on the hub to `out/run.lcm`.
 fn trial(hosts: &Hosts, scene: &str, out: &Path) {
     let out_arg = out.to_str().unwrap();
-    let mut hub = selfother_in(
-        hosts,
-        "hub",
-        &["launch", FILE, "--host", "hub", "--out", out_arg],
-    );
+    let mut hub = hosts.selfother("hub", &["launch", FILE, "--host", "hub", "--out", out_arg]);
     assert!(
         hub.until("recording", Duration::from_secs(60)),
         "the hub's recorder never started:\n{}",
         hub.text()
     );
     let ws_bus = router_url(hosts, "workstation");
-    let mut ws = selfother_in(
-        hosts,
+    let mut ws = hosts.selfother(
         "workstation",
         &["launch", FILE, "--host", "workstation", "--bus", &ws_bus],
     );
     let robot_bus = router_url(hosts, "robot");
-    let mut robot = selfother_in(
-        hosts,
+    let mut robot = hosts.selfother(
         "robot",
         &[
             "launch", FILE, "--host", "robot", "--bus", &robot_bus, "--scene", scene,
@@ -143,7 +107,7 @@ fn three_hosts_decide_and_the_hub_log_replays_bit_for_bit_on_one_machine() {
     let d = dir("zenoh_hosts");
     let mirror = d.join("mirror");
     trial(&hosts, "mirror", &mirror);
-    let live = logged(&mirror.join("run.lcm"), "SELF_EVIDENCE");
+    let live = support::logged(&mirror.join("run.lcm"), "SELF_EVIDENCE");
     let e = last_verdict(&live);
     assert_eq!(
         e.verdict,
@@ -154,7 +118,7 @@ fn three_hosts_decide_and_the_hub_log_replays_bit_for_bit_on_one_machine() {
 
     let robot = d.join("robot");
     trial(&hosts, "robot", &robot);
-    let e = last_verdict(&logged(&robot.join("run.lcm"), "SELF_EVIDENCE"));
+    let e = last_verdict(&support::logged(&robot.join("run.lcm"), "SELF_EVIDENCE"));
     assert_eq!(
         e.verdict,
         SelfEvidence::VERDICT_OTHER,
@@ -238,7 +202,7 @@ fn three_hosts_decide_and_the_hub_log_replays_bit_for_bit_on_one_machine() {
         a.interrupt();
     }
     assert!(recorder.interrupt().success(), "{}", recorder.text());
-    let replayed = logged(&replayed_log, "SELF_EVIDENCE");
+    let replayed = support::logged(&replayed_log, "SELF_EVIDENCE");
     assert_eq!(replayed.len(), live.len(), "one SELF_EVIDENCE per frame");
     for (i, (a, b)) in live.iter().zip(&replayed).enumerate() {
         assert!(

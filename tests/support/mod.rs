@@ -47,6 +47,20 @@ pub fn ros_env(port: u16) -> Vec<(String, String)> {
     ]
 }
 
+/// The payloads on `channel` in an LCM log, in order.
+pub fn logged(path: &std::path::Path, channel: &str) -> Vec<Vec<u8>> {
+    let mut r = eventlog::LogReader::open(path).unwrap();
+    let mut out = Vec::new();
+    while let Some(item) = r.next_item().unwrap() {
+        if let eventlog::Item::Event { event, .. } = item {
+            if event.channel == channel {
+                out.push(event.data);
+            }
+        }
+    }
+    out
+}
+
 /// Runs `selfother ARGS` to its end and returns what it printed.
 pub fn run_selfother(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_selfother"))

@@ -112,13 +112,27 @@ impl Hosts {
         format!("198.18.0.{}", 4 * self.index(leaf) + 2)
     }
 
-    /// The argv prefix that runs a program in `host`'s namespace.
-    pub fn exec_in(&self, host: &str) -> Vec<String> {
+    /// The argv prefix (of `ip`) that runs a program in `host`'s namespace.
+    fn exec_in(&self, host: &str) -> Vec<String> {
         ["netns", "exec"]
             .iter()
             .map(|s| s.to_string())
             .chain([self.ns(host)])
             .collect()
+    }
+
+    /// `selfother ARGS` (the binary under test) in `host`'s namespace, logging warnings.
+    pub fn selfother(&self, host: &str, args: &[&str]) -> super::Proc {
+        let mut argv = self.exec_in(host);
+        argv.push(env!("CARGO_BIN_EXE_selfother").to_owned());
+        argv.extend(args.iter().map(|a| a.to_string()));
+        let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
+        super::Proc::spawn(
+            host,
+            "ip",
+            &argv,
+            &[("SELFOTHER_LOG".into(), "warn".into())],
+        )
     }
 
     /// Cuts (`up == false`) or restores `leaf`'s link, at the hub's end.
