@@ -196,8 +196,17 @@ fn a_bus_the_binary_lacks_is_refused_with_that_sentence() {
         "bus = \"zenoh\"\n[[node]]\nname = \"a\"\nexec = [\"true\"]\n",
     );
     let (child, mut out) = launch(&path, &[]);
-    out.until("is not supported: the Zenoh backend is not part of this build");
-    assert!(!wait(child).success());
+    if cfg!(feature = "zenoh") {
+        out.until("a exited (exit status: 0)");
+        assert!(wait(child).success());
+    } else {
+        let sentence = "bus URL 'zenoh' needs the 'zenoh' backend, but this binary was built \
+                        without it (rebuild with `--features zenoh`)";
+        let seen = out.until(sentence);
+        let line = seen.iter().find(|l| l.contains(sentence)).unwrap();
+        assert_eq!(line.matches(sentence).count(), 1, "said once: {line}");
+        assert!(!wait(child).success());
+    }
     let path = write_launch(
         "udpm.toml",
         "bus = \"udpm://239.255.76.67:7667?ttl=0\"\n[[node]]\nname = \"a\"\nexec = [\"true\"]\n",

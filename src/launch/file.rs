@@ -83,18 +83,16 @@ fn default_max_backoff_ms() -> u64 {
     10_000
 }
 
-/// What is wrong with a launch file.
+/// What is wrong with a launch file. The message includes the cause (its fields are not
+/// `source`s, so an error chain does not print the cause twice).
 #[derive(Debug, thiserror::Error)]
 pub enum LaunchFileError {
-    #[error("cannot read {path}: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("{path}: {source}")]
+    #[error("cannot read {path}: {error}")]
+    Read { path: String, error: std::io::Error },
+    #[error("{path}: {error}")]
     Parse {
         path: String,
-        source: Box<toml::de::Error>,
+        error: Box<toml::de::Error>,
     },
     #[error("{path}: node '{node}': {reason}")]
     Node {
@@ -102,8 +100,8 @@ pub enum LaunchFileError {
         node: String,
         reason: String,
     },
-    #[error("{path}: {source}")]
-    Bus { path: String, source: bus::BusError },
+    #[error("{path}: {error}")]
+    Bus { path: String, error: bus::BusError },
 }
 
 /// What a node runs: the program and its arguments.
@@ -128,19 +126,16 @@ impl LaunchFile {
         let file = Self::parse_nodes(&shown, &read(path, &shown)?)?;
         match bus::check_url(&file.bus) {
             Ok(_) | Err(bus::BusError::NotBuilt { .. }) => Ok(file),
-            Err(source) => Err(LaunchFileError::Bus {
-                path: shown,
-                source,
-            }),
+            Err(error) => Err(LaunchFileError::Bus { path: shown, error }),
         }
     }
 
     /// Parses and checks launch-file text; `path` names it in errors.
     pub fn parse(path: &str, text: &str) -> Result<Self, LaunchFileError> {
         let file = Self::parse_nodes(path, text)?;
-        bus::check_url(&file.bus).map_err(|source| LaunchFileError::Bus {
+        bus::check_url(&file.bus).map_err(|error| LaunchFileError::Bus {
             path: path.to_owned(),
-            source,
+            error,
         })?;
         Ok(file)
     }
@@ -149,7 +144,7 @@ impl LaunchFile {
     fn parse_nodes(path: &str, text: &str) -> Result<Self, LaunchFileError> {
         let file: LaunchFile = toml::from_str(text).map_err(|e| LaunchFileError::Parse {
             path: path.to_owned(),
-            source: Box::new(e),
+            error: Box::new(e),
         })?;
         let bad = |node: &Node, reason: &str| LaunchFileError::Node {
             path: path.to_owned(),
@@ -179,9 +174,9 @@ impl LaunchFile {
 }
 
 fn read(path: &Path, shown: &str) -> Result<String, LaunchFileError> {
-    std::fs::read_to_string(path).map_err(|source| LaunchFileError::Read {
+    std::fs::read_to_string(path).map_err(|error| LaunchFileError::Read {
         path: shown.to_owned(),
-        source,
+        error,
     })
 }
 
