@@ -210,6 +210,22 @@ fn clients_find_their_router_again_after_it_restarts() {
 }
 
 #[test]
+fn everything_works_inside_an_actix_arbiter() {
+    // actix runs each arbiter on a tokio current-thread runtime, where Zenoh's blocking calls
+    // panic unless the bus keeps them off it: open, subscribe, wait, publish, drop, close.
+    let (_router, endpoint) = router();
+    actix::System::new().block_on(async move {
+        let (a, b) = (client(&endpoint, "actix"), client(&endpoint, "actix"));
+        let (sub, rx) = collect(&b, "IN_ACTIX");
+        assert!(a.wait_for_subscribers("IN_ACTIX", WAIT).unwrap());
+        a.publish("IN_ACTIX", b"x").unwrap();
+        assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"x");
+        drop(sub);
+        drop((a, b));
+    });
+}
+
+#[test]
 fn bad_urls_and_channels_are_clear_errors() {
     for (url, needle) in [
         ("zenoh://?mode=boss", "mode must be"),

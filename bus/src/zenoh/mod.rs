@@ -234,7 +234,8 @@ impl ZenohBus {
         let Ok(session) = self.session() else {
             return;
         };
-        let key = format!("{}/@sync", self.prefix);
+        // Not an `@` chunk: those are verbatim, so access control rules on `**` would miss it.
+        let key = format!("{}/_sync", self.prefix);
         match session.get(key).timeout(SYNC_TIMEOUT).wait() {
             Ok(replies) => while replies.recv().is_ok() {},
             Err(e) => tracing::debug!("Zenoh sync query: {e}"),
@@ -286,21 +287,28 @@ impl Bus for ZenohBus {
 
     fn wait_for_subscribers(&self, channel: &str, timeout: Duration) -> Result<bool, BusError> {
         let publisher = self.publisher(channel)?;
-        let deadline = Instant::now() + timeout;
-        loop {
-            let matching = publisher
-                .matching_status()
-                .wait()
-                .map_err(|e| BusError::Publish {
-                    channel: channel.to_owned(),
-                    reason: format!("Zenoh could not tell who listens: {e}"),
-                })?
-                .matching();
-            if matching || Instant::now() >= deadline {
-                return Ok(matching);
+        let error = |reason: String| BusError::Publish {
+            channel: channel.to_owned(),
+            reason,
+        };
+        // Zenoh's matching status blocks on its runtime: on a plain thread, as open and close.
+        let poll = move || -> Result<bool, String> {
+            let deadline = Instant::now() + timeout;
+            loop {
+                let matching = publisher
+                    .matching_status()
+                    .wait()
+                    .map_err(|e| format!("Zenoh could not tell who listens: {e}"))?
+                    .matching();
+                if matching || Instant::now() >= deadline {
+                    return Ok(matching);
+                }
+                thread::sleep(MATCHING_POLL);
             }
-            thread::sleep(MATCHING_POLL);
-        }
+        };
+        off_runtime(poll)
+            .ok_or_else(|| error("the thread asking Zenoh who listens panicked".to_owned()))?
+            .map_err(error)
     }
 
     fn url(&self) -> &str {
