@@ -17,6 +17,8 @@ pub mod actor;
 pub mod bridge;
 pub mod conformance;
 mod error;
+#[cfg(any(feature = "lcm", feature = "zenoh"))]
+mod handler;
 mod inproc;
 #[cfg(feature = "lcm")]
 mod lcm;

@@ -1,8 +1,8 @@
 //! What runs on an [`super::LcmBus`]'s handle thread when liblcm dispatches a message: the C
 //! callback, and the per-subscription state it reaches through liblcm's `userdata`.
 //!
-//! A [`BytesHandler`] (what [`crate::BusExt::subscribe_msg`] and actors use) borrows the
-//! payload straight from liblcm's receive buffer: no copy. A [`Handler`] gets an owned
+//! A [`crate::BytesHandler`] (what [`crate::BusExt::subscribe_msg`] and actors use) borrows the
+//! payload straight from liblcm's receive buffer: no copy. A [`crate::Handler`] gets an owned
 //! [`Received`]: the payload is copied once into an `Arc<[u8]>` per message, however many
 //! such subscriptions match it, and only if one does. Channel names are interned per handle
 //! thread, so a message costs at most one allocation. Nothing unwinds into liblcm: a
@@ -17,7 +17,8 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use super::ffi::lcm_recv_buf_t;
-use crate::{BytesHandler, Handler, Received};
+use crate::handler::AnyHandler;
+use crate::Received;
 
 /// How many distinct channel names a handle thread remembers before starting over.
 const MAX_INTERNED_CHANNELS: usize = 1024;
@@ -27,15 +28,6 @@ const MAX_INTERNED_CHANNELS: usize = 1024;
 pub(super) struct DispatchStats {
     /// Calls of a handler that panicked.
     pub(super) handler_panics: AtomicU64,
-}
-
-/// A subscriber's callback, as [`crate::Bus::subscribe`] or [`crate::Bus::subscribe_bytes`]
-/// took it.
-pub(super) enum AnyHandler {
-    /// Gets an owned [`Received`] (the payload copied, once per message).
-    Owned(Handler),
-    /// Borrows the payload from liblcm's receive buffer.
-    Bytes(BytesHandler),
 }
 
 impl AnyHandler {
@@ -125,7 +117,7 @@ unsafe fn payload<'a>(rbuf: *const lcm_recv_buf_t) -> &'a [u8] {
 struct Current {
     rbuf: *const lcm_recv_buf_t,
     channel: Arc<str>,
-    /// The owned copy of the payload, made for the first [`Handler`] that wants one.
+    /// The owned copy of the payload, made for the first [`crate::Handler`] that wants one.
     data: Option<Arc<[u8]>>,
 }
 

@@ -38,9 +38,10 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard, OnceLock, PoisonError, Weak};
 use std::thread::{self, JoinHandle, ThreadId};
 use std::time::Duration;
 
-use self::dispatch::{AnyHandler, DispatchStats, SubCell};
+use self::dispatch::{DispatchStats, SubCell};
 use self::ffi::{Lcm, SubHandle, MAX_CHANNEL_LEN, MAX_MESSAGE_SIZE};
-use crate::{Bus, BusError, BusUrl, BytesHandler, ChannelPattern, Handler, Scheme, Subscription};
+use crate::handler::{subscribe_through_any, AnyHandler};
+use crate::{Bus, BusError, BusUrl, ChannelPattern, Scheme, Subscription};
 
 /// How long one `lcm_handle_timeout` waits; bounds how late the thread notices a stop or an
 /// unsubscribe to carry out.
@@ -361,17 +362,7 @@ impl Bus for LcmBus {
         }
     }
 
-    fn subscribe(&self, pattern: &str, handler: Handler) -> Result<Subscription, BusError> {
-        self.subscribe_any(pattern, AnyHandler::Owned(handler))
-    }
-
-    fn subscribe_bytes(
-        &self,
-        pattern: &str,
-        handler: BytesHandler,
-    ) -> Result<Subscription, BusError> {
-        self.subscribe_any(pattern, AnyHandler::Bytes(handler))
-    }
+    subscribe_through_any!();
 
     fn url(&self) -> &str {
         &self.shared.url

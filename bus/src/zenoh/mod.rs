@@ -37,19 +37,14 @@ use zenoh::Wait;
 pub use self::qos::ChannelQos;
 pub use self::router::Router;
 pub use self::url::{Mode, ZenohUrl};
-use crate::{Bus, BusError, BusUrl, BytesHandler, ChannelPattern, Handler, Received, Subscription};
+use crate::handler::{subscribe_through_any, AnyHandler};
+use crate::{Bus, BusError, BusUrl, ChannelPattern, Received, Subscription};
 
 /// How often [`Bus::wait_for_subscribers`] asks Zenoh again.
 const MATCHING_POLL: Duration = Duration::from_millis(5);
 
 /// How long a subscription's [`ZenohBus::sync`] waits for the answer.
 const SYNC_TIMEOUT: Duration = Duration::from_secs(2);
-
-/// A subscriber's handler, either kind.
-enum AnyHandler {
-    Owned(Handler),
-    Bytes(BytesHandler),
-}
 
 /// One [`Bus::subscribe`] as the delivery thread sees it.
 struct SubCell {
@@ -273,17 +268,7 @@ impl Bus for ZenohBus {
             })
     }
 
-    fn subscribe(&self, pattern: &str, handler: Handler) -> Result<Subscription, BusError> {
-        self.subscribe_any(pattern, AnyHandler::Owned(handler))
-    }
-
-    fn subscribe_bytes(
-        &self,
-        pattern: &str,
-        handler: BytesHandler,
-    ) -> Result<Subscription, BusError> {
-        self.subscribe_any(pattern, AnyHandler::Bytes(handler))
-    }
+    subscribe_through_any!();
 
     fn wait_for_subscribers(&self, channel: &str, timeout: Duration) -> Result<bool, BusError> {
         let publisher = self.publisher(channel)?;
