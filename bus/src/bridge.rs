@@ -32,16 +32,27 @@ pub enum Direction {
     Back,
 }
 
-/// The messages a side is expected to echo back, as (channel, payload) hashes.
+/// The messages a side is expected to echo back, as (channel, payload) hashes. Both
+/// [`Echoes::expect`] and [`Echoes::take`] take constant time (amortized).
 #[derive(Debug, Default)]
 pub struct Echoes {
     inner: Mutex<EchoSet>,
 }
 
+/// Entries, one per [`Echoes::expect`], numbered in order. Taking or forgetting one removes
+/// the oldest of its fingerprint, so the entries owed of a fingerprint are always its newest:
+/// an entry is owed if its number is at least the oldest owed of its fingerprint.
 #[derive(Debug, Default)]
 struct EchoSet {
-    counts: HashMap<u64, u32>,
-    order: VecDeque<u64>,
+    /// The numbers of the entries owed, per fingerprint, oldest first; no empty queue.
+    owed: HashMap<u64, VecDeque<u64>>,
+    /// How many entries are owed (the queues' lengths added up).
+    len: usize,
+    /// (number, fingerprint) of every entry, oldest first, including entries already taken:
+    /// those are dropped when forgetting reaches them, or all at once when they have made the
+    /// queue longer than twice [`ECHO_MEMORY`].
+    order: VecDeque<(u64, u64)>,
+    next: u64,
 }
 
 fn fingerprint(channel: &str, data: &[u8]) -> u64 {
@@ -56,39 +67,61 @@ impl Echoes {
     pub fn expect(&self, channel: &str, data: &[u8]) {
         let key = fingerprint(channel, data);
         let mut set = self.inner.lock().unwrap_or_else(PoisonError::into_inner);
-        *set.counts.entry(key).or_default() += 1;
-        set.order.push_back(key);
-        while set.order.len() > ECHO_MEMORY {
-            let Some(old) = set.order.pop_front() else {
-                break;
-            };
-            set.forget(old);
-        }
+        set.push(key);
     }
 
     /// Whether (channel, data) is an echo this side owes; consumes it if so.
     pub fn take(&self, channel: &str, data: &[u8]) -> bool {
         let key = fingerprint(channel, data);
         let mut set = self.inner.lock().unwrap_or_else(PoisonError::into_inner);
-        if !set.counts.contains_key(&key) {
-            return false;
-        }
-        set.forget(key);
-        if let Some(i) = set.order.iter().position(|k| *k == key) {
-            set.order.remove(i);
-        }
-        true
+        set.remove_oldest(key)
     }
 }
 
 impl EchoSet {
-    fn forget(&mut self, key: u64) {
-        if let Some(n) = self.counts.get_mut(&key) {
-            *n -= 1;
-            if *n == 0 {
-                self.counts.remove(&key);
+    /// Adds an entry for `key`, forgetting the oldest owed ones past [`ECHO_MEMORY`].
+    fn push(&mut self, key: u64) {
+        let number = self.next;
+        self.next += 1;
+        self.owed.entry(key).or_default().push_back(number);
+        self.len += 1;
+        self.order.push_back((number, key));
+        while self.len > ECHO_MEMORY {
+            let Some((number, key)) = self.order.pop_front() else {
+                break;
+            };
+            if self.is_owed(number, key) {
+                self.remove_oldest(key);
             }
         }
+        // Mostly taken entries (behind an old one still owed): keep the owed, at most half.
+        if self.order.len() > 2 * ECHO_MEMORY {
+            let order = std::mem::take(&mut self.order);
+            self.order = order
+                .into_iter()
+                .filter(|&(number, key)| self.is_owed(number, key))
+                .collect();
+        }
+    }
+
+    fn is_owed(&self, number: u64, key: u64) -> bool {
+        self.owed
+            .get(&key)
+            .and_then(VecDeque::front)
+            .is_some_and(|&oldest| oldest <= number)
+    }
+
+    /// Removes the oldest entry owed for `key`; whether there was one.
+    fn remove_oldest(&mut self, key: u64) -> bool {
+        let Some(numbers) = self.owed.get_mut(&key) else {
+            return false;
+        };
+        numbers.pop_front();
+        if numbers.is_empty() {
+            self.owed.remove(&key);
+        }
+        self.len -= 1;
+        true
     }
 }
 
@@ -266,5 +299,49 @@ mod tests {
             !echoes.take("D", &1usize.to_le_bytes()),
             "the channel counts"
         );
+    }
+
+    #[test]
+    fn the_memory_bound_counts_what_is_owed() {
+        let echoes = Echoes::default();
+        let n = |i: usize| i.to_le_bytes();
+        // Answered echoes take no room: an unanswered one outlives many times the bound.
+        echoes.expect("C", b"old");
+        for i in 0..3 * ECHO_MEMORY {
+            echoes.expect("C", &n(i));
+            assert!(echoes.take("C", &n(i)));
+        }
+        let set = echoes.inner.lock().unwrap();
+        assert!(
+            set.order.len() <= 2 * ECHO_MEMORY,
+            "taken entries are dropped"
+        );
+        drop(set);
+        // Exactly ECHO_MEMORY owed entries are kept; one more forgets the oldest.
+        for i in 1..ECHO_MEMORY {
+            echoes.expect("C", &n(i));
+        }
+        assert_eq!(echoes.inner.lock().unwrap().len, ECHO_MEMORY);
+        echoes.expect("C", &n(ECHO_MEMORY));
+        assert!(!echoes.take("C", b"old"), "forgotten at the bound");
+        assert!(echoes.take("C", &n(1)), "the next oldest is kept");
+        // Of two equal entries, taking consumes the older; forgetting reaches the next one.
+        let echoes = Echoes::default();
+        echoes.expect("C", b"twice");
+        echoes.expect("C", b"other");
+        echoes.expect("C", b"twice");
+        assert!(echoes.take("C", b"twice"));
+        for i in 0..ECHO_MEMORY - 1 {
+            echoes.expect("D", &n(i));
+        }
+        assert!(!echoes.take("C", b"other"), "forgotten");
+        assert!(echoes.take("C", b"twice"), "the newer one is still owed");
+        echoes.expect("C", b"twice");
+        echoes.expect("C", b"twice");
+        for i in 0..ECHO_MEMORY - 1 {
+            echoes.expect("E", &n(i));
+        }
+        assert!(echoes.take("C", b"twice"), "one of two is forgotten");
+        assert!(!echoes.take("C", b"twice"));
     }
 }
