@@ -14,7 +14,8 @@ pub struct Args {
     /// Without it: tcp/0.0.0.0:7447, unless the config file lists endpoints.
     #[arg(long, value_name = "ENDPOINT")]
     listen: Vec<String>,
-    /// A Zenoh JSON5 configuration file (TLS certificates, access control, …).
+    /// A Zenoh JSON5 configuration file (TLS certificates, access control, …); multicast
+    /// scouting stays off, as for a bus URL.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
 }

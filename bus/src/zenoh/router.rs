@@ -3,56 +3,33 @@
 
 use std::path::Path;
 
-use super::{close_session, open_session};
+use super::{close_session, open_session, ZenohUrl};
 use crate::BusError;
 
 /// A running router; dropping it closes it.
 pub struct Router {
     session: Option<zenoh::Session>,
-    listen: Vec<String>,
+    url: ZenohUrl,
 }
 
 impl Router {
     /// Starts a router listening on `listen` (Zenoh endpoints such as `tcp/0.0.0.0:7447`),
     /// with the rest of its configuration (TLS, access control, more endpoints) from the Zenoh
-    /// JSON5 file `config`. Multicast scouting is off unless the file turns it on.
+    /// JSON5 file `config`. Its configuration is made as a bus URL's ([`ZenohUrl::config`]):
+    /// multicast scouting is off, whatever the file says.
     pub fn start(listen: &[String], config: Option<&Path>) -> Result<Self, BusError> {
         let what = format!("router listening on {}", listen.join(", "));
-        let err = |reason: String| BusError::Open {
-            url: what.clone(),
-            reason,
-        };
-        let mut cfg = match config {
-            Some(path) => zenoh::Config::from_file(path).map_err(|e| {
-                err(format!(
-                    "cannot read the Zenoh config file {}: {e}",
-                    path.display()
-                ))
-            })?,
-            None => {
-                let mut cfg = zenoh::Config::default();
-                cfg.insert_json5("scouting/multicast/enabled", "false")
-                    .map_err(|e| err(e.to_string()))?;
-                cfg
-            }
-        };
-        cfg.insert_json5("mode", "\"router\"")
-            .map_err(|e| err(e.to_string()))?;
-        if !listen.is_empty() {
-            let endpoints: Vec<String> = listen.iter().map(|e| format!("{e:?}")).collect();
-            cfg.insert_json5("listen/endpoints", &format!("[{}]", endpoints.join(",")))
-                .map_err(|e| err(format!("bad listen endpoint: {e}")))?;
-        }
-        let session = open_session(&what, cfg)?;
+        let url = ZenohUrl::router(listen, config);
+        let session = open_session(&what, url.config(&what)?)?;
         Ok(Self {
             session: Some(session),
-            listen: listen.to_vec(),
+            url,
         })
     }
 
     /// The endpoints given to [`Router::start`] (the config file may add more).
     pub fn listen(&self) -> &[String] {
-        &self.listen
+        &self.url.listen
     }
 
     /// The router's Zenoh id.

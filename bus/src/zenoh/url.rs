@@ -16,7 +16,7 @@
 //! discovery, off unless asked). A client given nowhere to connect connects to
 //! [`DEFAULT_ROUTER`], where `selfother router` listens by default.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::BusError;
 
@@ -190,6 +190,19 @@ impl ZenohUrl {
         })
     }
 
+    /// A router's session ([`super::Router`]): listening on `listen`, the rest from the Zenoh
+    /// JSON5 file `config`, no multicast scouting.
+    pub(super) fn router(listen: &[String], config: Option<&Path>) -> Self {
+        Self {
+            mode: Mode::Router,
+            connect: Vec::new(),
+            listen: listen.to_vec(),
+            config: config.map(Path::to_path_buf),
+            robot: DEFAULT_ROBOT.to_owned(),
+            multicast_scouting: false,
+        }
+    }
+
     /// The key prefix of this robot's channels: `selfother/<robot>`.
     pub fn key_prefix(&self) -> String {
         format!("selfother/{}", self.robot)
@@ -312,5 +325,25 @@ mod tests {
         let missing = parse("?config=/nonexistent/z.json5").unwrap();
         let e = missing.config("zenoh://x").unwrap_err().to_string();
         assert!(e.contains("/nonexistent/z.json5"), "{e}");
+    }
+
+    #[test]
+    fn a_routers_config_is_made_the_same_way() {
+        let dir = std::env::temp_dir().join(format!("selfother-zenoh-url-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("router.json5");
+        std::fs::write(&file, "{ scouting: { multicast: { enabled: true } } }").unwrap();
+        let c = ZenohUrl::router(&["tcp/127.0.0.1:0".to_owned()], Some(&file))
+            .config("router")
+            .unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let get = |key| c.get_json(key).unwrap();
+        assert_eq!(get("mode"), "\"router\"");
+        assert_eq!(get("listen/endpoints"), "[\"tcp/127.0.0.1:0\"]");
+        assert_eq!(
+            get("scouting/multicast/enabled"),
+            "false",
+            "off, as for a URL"
+        );
     }
 }
