@@ -2,7 +2,8 @@
 # Runs every test of selfother. Installs what the full suite needs when it is missing:
 #   Debian: liblcm-dev liblcm-bin libglib2.0-dev (LCM 1.3.1, lcm-gen, lcm-logger, lcm-logplayer),
 #           libclang-dev clang (bindgen), pkg-config, libssl-dev (roslibrust links OpenSSL),
-#           iproute2 (the multi-host tests: network namespaces, veth),
+#           iproute2 (the multi-host tests: network namespaces, veth), tmux (the monitor on a
+#           terminal),
 #           ROS 1 (bookworm's ros_comm 1.15): ros-core (roscore, roslaunch), python3-rospy,
 #           python3-rostopic, python3-rosbag and the std/sensor/trajectory message packages
 #           (the stock clients the ROS bridge and the fake TIAGo are tested against)
@@ -31,7 +32,7 @@ install_debs() {
     # shellcheck disable=SC2086
     DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq $flags "${need[@]}" >/dev/null
 }
-install_debs "" liblcm-dev liblcm-bin libglib2.0-dev libclang-dev clang pkg-config libssl-dev iproute2
+install_debs "" liblcm-dev liblcm-bin libglib2.0-dev libclang-dev clang pkg-config libssl-dev iproute2 tmux
 install_debs --no-install-recommends ros-core python3-rospy python3-rostopic python3-rosbag \
     python3-std-msgs python3-sensor-msgs python3-trajectory-msgs
 

@@ -2,6 +2,7 @@
 
 mod cli;
 mod launch;
+mod monitor;
 mod report;
 
 use clap::{Parser, Subcommand};
@@ -47,6 +48,8 @@ enum Command {
     Router(cli::router::Args),
     /// Bridge two buses both ways (LCM <-> Zenoh), without echo loops.
     Bridge(cli::bridge::Args),
+    /// A live view of a running system: actors, channels, evidence and verdict.
+    Monitor(cli::monitor::Args),
     /// Run one actor as this process, on a bus.
     #[command(subcommand)]
     Actor(cli::actor::Actor),
@@ -73,6 +76,7 @@ fn main() -> std::process::ExitCode {
         Command::Graph(a) => cli::graph::run(a),
         Command::Router(a) => cli::router::run(a),
         Command::Bridge(a) => cli::bridge::run(a),
+        Command::Monitor(a) => cli::monitor::run(a),
         Command::Actor(a) => cli::actor::run(a),
         Command::Bench(b) => cli::bench::run(b),
         Command::Sim(a) => cli::sim::run(a),

@@ -15,7 +15,7 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use bus::bridge::{Bridge, Counts, Direction};
 use lcmtypes::selfother::{ActorStatus, Header};
 use lcmtypes::Message;
@@ -76,13 +76,7 @@ fn status(seq: i64, detail: String, forward: Counts, back: Counts) -> ActorStatu
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let deadline = match a.duration {
-        Some(s) if !(s.is_finite() && s >= 0.0) => {
-            bail!("--duration must be a non-negative number of seconds, not {s}")
-        }
-        Some(s) => Some(Instant::now() + Duration::from_secs_f64(s.min(1e9))),
-        None => None,
-    };
+    let deadline = super::deadline(a.duration)?;
     let stop = super::stop_on_signals()?;
     let open = |url: &str| bus::open(url).with_context(|| format!("opening bus {url}"));
     let (from, to) = (open(&a.from)?, open(&a.to)?);

@@ -9,6 +9,7 @@ pub mod experiment;
 pub mod graph;
 pub mod launch;
 pub mod log_info;
+pub mod monitor;
 pub mod record;
 pub mod replay;
 pub mod ros1;
@@ -18,8 +19,9 @@ pub mod train_contingency;
 
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
-use anyhow::Context;
+use anyhow::{bail, Context};
 
 /// A flag raised by the first SIGINT or SIGTERM; a second one ends the process.
 pub fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
@@ -30,4 +32,19 @@ pub fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
             .context("installing the signal handler")?;
     }
     Ok(stop)
+}
+
+/// A duration option given in seconds: finite and not negative.
+pub fn seconds(option: &str, secs: f64) -> anyhow::Result<Duration> {
+    if !(secs.is_finite() && secs >= 0.0) {
+        bail!("{option} must be a non-negative number of seconds, not {secs}");
+    }
+    Ok(Duration::from_secs_f64(secs.min(1e9)))
+}
+
+/// When a `--duration SECS` option ends the run (`None`: when stopped).
+pub fn deadline(duration: Option<f64>) -> anyhow::Result<Option<Instant>> {
+    duration
+        .map(|secs| Ok(Instant::now() + seconds("--duration", secs)?))
+        .transpose()
 }

@@ -48,13 +48,7 @@ struct Arrival {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let deadline = match args.duration {
-        Some(secs) if !(secs.is_finite() && secs >= 0.0) => {
-            bail!("--duration must be a non-negative number of seconds, not {secs}")
-        }
-        Some(secs) => Some(Instant::now() + Duration::from_secs_f64(secs.min(1e9))),
-        None => None,
-    };
+    let deadline = super::deadline(args.duration)?;
     let stop = super::stop_on_signals()?;
     let bus = bus::open(&args.bus).with_context(|| format!("opening bus {}", args.bus))?;
     let mut log = LogWriter::create(&args.output)?;

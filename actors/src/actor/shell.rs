@@ -115,15 +115,24 @@ pub struct NodeHandle<N: Node> {
 
 /// Starts `node` on `bus` in the current actix system, subscribed to its inputs, with a
 /// heartbeat every `heartbeat`, queuing its inputs as `mailbox` says.
+/// This machine's name, as every `ACTOR_STATUS` reports it (empty where the kernel does not
+/// say).
+pub fn hostname() -> &'static str {
+    static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HOST.get_or_init(|| {
+        std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .map(|h| h.trim().to_owned())
+            .unwrap_or_default()
+    })
+}
+
 pub fn spawn<N: Node>(
     bus: Arc<dyn Bus>,
     node: N,
     heartbeat: Duration,
     mailbox: Mailbox,
 ) -> Result<NodeHandle<N>, BusError> {
-    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .map(|h| h.trim().to_owned())
-        .unwrap_or_default();
+    let host = hostname().to_owned();
     let slots: Vec<(Arc<str>, Arc<Slot>)> = match mailbox {
         Mailbox::Every => Vec::new(),
         Mailbox::Newest => N::LATEST_ONLY

@@ -11,6 +11,8 @@ pub struct EdgeReport<'a> {
     pub header: Header,
     /// Something went wrong since the start (rejected commands, bad frames, …).
     pub degraded: bool,
+    /// Its last status: the edge is stopping (a monitor then expects its silence).
+    pub stopping: bool,
     /// The stamp of the newest input handled.
     pub last_input_utime: i64,
     /// Messages dropped per channel (bad images, refused commands, …).
@@ -46,9 +48,11 @@ pub fn actor_status(stats: &ChannelStats, report: EdgeReport<'_>) -> ActorStatus
     ActorStatus {
         header: report.header,
         actor: report.actor.to_owned(),
-        host: String::new(),
+        host: crate::actor::shell::hostname().to_owned(),
         pid: std::process::id() as i32,
-        state: if report.degraded || decode_errors > 0 {
+        state: if report.stopping {
+            ActorStatus::STATE_STOPPING
+        } else if report.degraded || decode_errors > 0 {
             ActorStatus::STATE_DEGRADED
         } else {
             ActorStatus::STATE_RUNNING
@@ -79,6 +83,7 @@ mod tests {
                 actor: "ros1-bridge",
                 header: Header::default(),
                 degraded: false,
+                stopping: false,
                 last_input_utime: 7,
                 dropped: &[("ARM_VELOCITY_CMD", 1), ("/xtion/rgb/image_raw", 3)],
                 detail: "x".into(),

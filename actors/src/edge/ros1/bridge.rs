@@ -837,6 +837,7 @@ impl Bridge {
                 },
                 degraded: !self.connected
                     || r.bad_frames + r.bad_joint_states + r.commands_rejected > 0,
+                stopping: false,
                 last_input_utime: self.last_input_utime,
                 dropped: &[
                     (JOINT_STATE, r.bad_joint_states),

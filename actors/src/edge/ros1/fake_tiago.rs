@@ -332,6 +332,7 @@ fn status(
                 source: NAME.into(),
             },
             degraded: report.trajectories_rejected > 0,
+            stopping: false,
             last_input_utime: now,
             dropped: &[],
             detail: format!(

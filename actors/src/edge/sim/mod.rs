@@ -210,6 +210,10 @@ pub fn run(
         started: Instant::now(),
     };
     node.run(stop)?;
+    // Its last word: stopping (a monitor expects the silence that follows).
+    if let Err(e) = node.publish_status(true) {
+        tracing::warn!("sim: the last ACTOR_STATUS did not go out: {e}");
+    }
     Ok(node.finish())
 }
 
@@ -269,7 +273,7 @@ impl Node<'_> {
                 self.publish_joint_state()?;
             }
             if self.sim.tick() % status_every == 0 {
-                self.publish_status()?;
+                self.publish_status(false)?;
             }
             if stop.load(Ordering::Relaxed) || self.sim.time() >= end || self.verdict_done() {
                 return Ok(());
@@ -427,7 +431,7 @@ impl Node<'_> {
         }
     }
 
-    fn publish_status(&mut self) -> Result<(), BusError> {
+    fn publish_status(&mut self, stopping: bool) -> Result<(), BusError> {
         let r = &self.report;
         let status = actor_status(
             &self.stats,
@@ -435,6 +439,7 @@ impl Node<'_> {
                 actor: "sim",
                 header: self.header(self.sim.tick() as i64),
                 degraded: r.commands_missing + r.commands_rejected > 0,
+                stopping,
                 last_input_utime: self.sim.utime(),
                 dropped: &[(ARM_VELOCITY_CMD, r.commands_rejected + r.commands_stale)],
                 detail: format!(
