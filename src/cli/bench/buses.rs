@@ -200,9 +200,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let (p, s) = (&*link.publisher, &*link.subscriber);
         measured.push(Measured {
             name: link.name,
-            small: transport::latency_between(p, s, small, messages, 20)?,
-            frame: transport::latency_between(p, s, FRAME, messages / 4 + 1, 5)?,
-            throughput: transport::throughput_between(p, s, FRAME, messages / 2 + 1, FRAME_WINDOW)?,
+            small: transport::latency(p, s, small, messages, 20)?,
+            frame: transport::latency(p, s, FRAME, messages / 4 + 1, 5)?,
+            throughput: transport::throughput(p, s, FRAME, messages / 2 + 1, FRAME_WINDOW)?,
             paced: transport::paced(p, s, FRAME, CAMERA_HZ, frames_paced)?,
         });
     }

@@ -185,7 +185,10 @@ fn measure_round(
     for (si, &size) in SIZES.iter().enumerate() {
         for side in order {
             let l = match side {
-                Side::Rust => transport::latency(&plan.rust_url, size, plan.messages, WARMUP)?,
+                Side::Rust => {
+                    let bus = bus::open(&plan.rust_url)?;
+                    transport::latency(&*bus, &*bus, size, plan.messages, WARMUP)?
+                }
                 Side::C => peer.latency(&plan.c_url, size, plan.messages, WARMUP)?,
             };
             res.latency[side_index(side)][si].push(l);
@@ -207,7 +210,10 @@ fn measure_round(
         let count = plan.throughput_count(size);
         for side in order {
             let t = match side {
-                Side::Rust => transport::throughput(&plan.rust_url, size, count, window)?,
+                Side::Rust => {
+                    let bus = bus::open(&plan.rust_url)?;
+                    transport::throughput(&*bus, &*bus, size, count, window)?
+                }
                 Side::C => peer.throughput(&plan.c_url, size, count, window)?,
             };
             res.throughput[side_index(side)][si].push(t);

@@ -174,15 +174,10 @@ impl Shared<LatState> {
     }
 }
 
-/// Publishes `warmup + count` messages of `size` bytes on `url`, each only after the previous
-/// one was handled, and records publish→handler latencies of the last `count`.
-pub fn latency(url: &str, size: usize, count: u64, warmup: u64) -> anyhow::Result<Latency> {
-    let bus = bus::open(url)?;
-    latency_between(&*bus, &*bus, size, count, warmup)
-}
-
-/// As [`latency`], from `publisher` to `subscriber` (two sessions, a bridge between…).
-pub fn latency_between(
+/// Publishes `warmup + count` messages of `size` bytes on `publisher`, each only after the
+/// previous one was handled on `subscriber` (the same bus, two sessions, a bridge between…),
+/// and records publish→handler latencies of the last `count`.
+pub fn latency(
     publisher: &dyn bus::Bus,
     subscriber: &dyn bus::Bus,
     size: usize,
@@ -219,7 +214,7 @@ pub fn latency_between(
     Ok(out)
 }
 
-/// As [`latency`], but for the image message as actors send it: `BusExt::publish_msg` of a
+/// As [`latency`] on one bus, but for the image message as actors send it: `BusExt::publish_msg` of a
 /// `selfother::Image` (the send time in `header.utime`, the sequence number in `header.seq`,
 /// the run tag in `header.source`) and `BusExt::subscribe_msg`, so encoding and decoding are
 /// inside the measured time.
@@ -277,21 +272,7 @@ pub fn paced(
 ) -> anyhow::Result<Throughput> {
     let epoch = Instant::now();
     let tag = tag(size, 0x5041_4345_0000_0000);
-    let shared = Shared::new(TputState::default());
-    let sub = {
-        let shared = Arc::clone(&shared);
-        subscriber.subscribe_bytes(
-            TPUT_CHANNEL,
-            Box::new(move |_: &Arc<str>, data: &[u8]| {
-                if header(data).is_some_and(|(t, _, _)| t == tag) {
-                    let mut st = shared.lock();
-                    st.received += 1;
-                    st.last_recv_ns = epoch.elapsed().as_nanos() as u64;
-                }
-            }),
-        )?
-    };
-    heard(publisher, TPUT_CHANNEL)?;
+    let (shared, sub) = count_arrivals(publisher, subscriber, tag, epoch)?;
     let mut buf = payload(size, tag)?;
     let period = Duration::from_secs_f64(1.0 / hz);
     let t0 = Instant::now();
@@ -321,25 +302,15 @@ struct TputState {
     last_recv_ns: u64,
 }
 
-/// Publishes `count` messages of `size` bytes on `url`, keeping at most `window` in flight
-/// (published but not yet handled), and counts what arrives.
-pub fn throughput(url: &str, size: usize, count: u64, window: u64) -> anyhow::Result<Throughput> {
-    let bus = bus::open(url)?;
-    throughput_between(&*bus, &*bus, size, count, window)
-}
-
-/// As [`throughput`], from `publisher` to `subscriber`.
-pub fn throughput_between(
+/// Subscribes to [`TPUT_CHANNEL`] on `subscriber`, counting the arrivals tagged `tag` (and
+/// noting the highest sequence number and, on `epoch`'s clock, the time of the last), and
+/// waits until `publisher` is heard.
+fn count_arrivals(
     publisher: &dyn bus::Bus,
     subscriber: &dyn bus::Bus,
-    size: usize,
-    count: u64,
-    window: u64,
-) -> anyhow::Result<Throughput> {
-    anyhow::ensure!(window >= 1, "the window must be at least 1");
-    let url = publisher.url().to_owned();
-    let epoch = Instant::now();
-    let tag = tag(size, 0x5450_5554_0000_0000);
+    tag: u64,
+    epoch: Instant,
+) -> anyhow::Result<(Arc<Shared<TputState>>, bus::Subscription)> {
     let shared = Shared::new(TputState::default());
     let sub = {
         let shared = Arc::clone(&shared);
@@ -362,6 +333,23 @@ pub fn throughput_between(
         )?
     };
     heard(publisher, TPUT_CHANNEL)?;
+    Ok((shared, sub))
+}
+
+/// Publishes `count` messages of `size` bytes on `publisher`, keeping at most `window` in
+/// flight (published but not yet handled on `subscriber`), and counts what arrives.
+pub fn throughput(
+    publisher: &dyn bus::Bus,
+    subscriber: &dyn bus::Bus,
+    size: usize,
+    count: u64,
+    window: u64,
+) -> anyhow::Result<Throughput> {
+    anyhow::ensure!(window >= 1, "the window must be at least 1");
+    let url = publisher.url().to_owned();
+    let epoch = Instant::now();
+    let tag = tag(size, 0x5450_5554_0000_0000);
+    let (shared, sub) = count_arrivals(publisher, subscriber, tag, epoch)?;
     let mut buf = payload(size, tag)?;
     // Messages below this sequence number count as done (received or lost).
     let mut floor = 0u64;
@@ -418,11 +406,12 @@ mod tests {
 
     #[test]
     fn inproc_latency_and_throughput_receive_everything() {
-        let lat = latency("inproc://bench-lat-test", 100, 50, 5).unwrap();
+        let bus = bus::open("inproc://bench-lat-test").unwrap();
+        let lat = latency(&*bus, &*bus, 100, 50, 5).unwrap();
         assert_eq!((lat.samples_ns.len(), lat.lost), (50, 0));
         let lat = typed_latency("inproc://bench-typed-test", 5, 1).unwrap();
         assert_eq!((lat.samples_ns.len(), lat.lost), (5, 0));
-        let t = throughput("inproc://bench-tput-test", 1000, 200, 4).unwrap();
+        let t = throughput(&*bus, &*bus, 1000, 200, 4).unwrap();
         assert_eq!((t.sent, t.received), (200, 200));
     }
 }
