@@ -15,20 +15,13 @@ mod support;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::{mpsc, Arc, Mutex};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use bus::{Bus, BusExt, ChannelStats, LcmBus};
 use lcmtypes::selfother::{ActorStatus, MdnModel, SelfEvidence, TrainingSet};
 use lcmtypes::Message;
-
-const ACTORS: [&str; 5] = [
-    "perception",
-    "contingency",
-    "forward-model",
-    "inference",
-    "evidence",
-];
+use support::ACTORS;
 
 fn url(port: u16) -> String {
     format!("udpm://239.255.76.67:{port}?ttl=0&recv_buf_size=4194304")
@@ -124,24 +117,6 @@ fn actors(bus: &str) -> Vec<Proc> {
         .collect()
 }
 
-/// Waits until each actor has published a status on `bus`.
-fn await_actors(bus: &LcmBus) {
-    let (tx, rx) = mpsc::channel();
-    let _s = bus
-        .subscribe_msg::<ActorStatus, _>("ACTOR_STATUS", ChannelStats::new(), move |m| {
-            let _ = tx.send(m.msg.actor);
-        })
-        .unwrap();
-    let mut missing: Vec<&str> = ACTORS.to_vec();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while !missing.is_empty() {
-        assert!(Instant::now() < deadline, "no status from {missing:?}");
-        if let Ok(a) = rx.recv_timeout(Duration::from_millis(100)) {
-            missing.retain(|m| *m != a);
-        }
-    }
-}
-
 fn verdict(evidence: &[Vec<u8>]) -> (i8, String) {
     let last = SelfEvidence::decode(evidence.last().expect("some SELF_EVIDENCE")).unwrap();
     (last.verdict, last.reason)
@@ -156,7 +131,7 @@ fn live_trial(scene: &str, port: u16, log: &Path) {
         &["record", "--bus", &bus, "-o", log.to_str().unwrap()],
     );
     let actors = actors(&bus);
-    await_actors(&lcm);
+    support::await_status(&lcm, &ACTORS);
     let mut sim = spawn(
         "sim",
         &[
@@ -201,70 +176,8 @@ fn mirror_is_self_robot_is_other_and_the_replay_matches_bit_for_bit() {
     assert_eq!(v, SelfEvidence::VERDICT_OTHER, "{reason}");
 
     // Replay the mirror's sensors only, through fresh actors on another group.
-    let bus = url(7683);
-    let lcm = LcmBus::open(&bus).unwrap();
-    let replayed_log = d.join("replayed.lcm");
-    let recorder = spawn(
-        "recorder",
-        &[
-            "record",
-            "--bus",
-            &bus,
-            "-o",
-            replayed_log.to_str().unwrap(),
-            "--channel",
-            "SELF_EVIDENCE",
-        ],
-    );
-    let actors = actors(&bus);
-    await_actors(&lcm);
-    let (tx, rx) = mpsc::channel();
-    let _count = lcm
-        .subscribe_bytes(
-            "SELF_EVIDENCE",
-            Box::new(move |_, _| {
-                let _ = tx.send(());
-            }),
-        )
-        .unwrap();
-    let mut replay = spawn(
-        "replay",
-        &[
-            "replay",
-            mirror_log.to_str().unwrap(),
-            "--bus",
-            &bus,
-            "--channel",
-            "JOINT_STATE|CAMERA_RGB",
-            "--speed",
-            "0.5",
-        ],
-    );
-    assert!(
-        replay.wait(Duration::from_secs(600)).success(),
-        "{}",
-        replay.text()
-    );
-    // Until every frame is answered (or nothing more comes for 10 s).
-    let mut answered = 0;
-    while answered < live.len() && rx.recv_timeout(Duration::from_secs(10)).is_ok() {
-        answered += 1 + rx.try_iter().count();
-    }
-    std::thread::sleep(Duration::from_millis(500));
-    for a in actors {
-        a.stop();
-    }
-    recorder.stop();
-    let replayed = support::logged(&replayed_log, "SELF_EVIDENCE");
-    assert_eq!(replayed.len(), live.len(), "one SELF_EVIDENCE per frame");
-    for (i, (a, b)) in live.iter().zip(&replayed).enumerate() {
-        assert!(
-            a == b,
-            "SELF_EVIDENCE {i} differs:\nlive     {:?}\nreplayed {:?}",
-            SelfEvidence::decode(a),
-            SelfEvidence::decode(b)
-        );
-    }
+    let replayed = d.join("replayed.lcm");
+    support::replay_through_actors(&url(7683), &mirror_log, &replayed, &live);
 }
 
 /// What the fault test saw of the training, in the order its bus delivered it (one handle
@@ -363,7 +276,7 @@ fn killing_the_forward_model_while_it_trains_costs_a_restart_not_the_verdict() {
     };
 
     let mut launcher = spawn("launch", &["launch", launch.to_str().unwrap()]);
-    await_actors(&lcm);
+    support::await_status(&*lcm, &ACTORS);
     // Garbage on every input channel: counted by the actors, nothing else happens.
     for channel in [
         "CAMERA_RGB",

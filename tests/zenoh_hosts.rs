@@ -12,10 +12,9 @@
 mod support;
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use bus::{BusExt, ChannelStats};
-use lcmtypes::selfother::{ActorStatus, SelfEvidence};
+use lcmtypes::selfother::SelfEvidence;
 use lcmtypes::Message;
 use support::netns::Hosts;
 use support::Proc;
@@ -48,25 +47,6 @@ fn router_url(hosts: &Hosts, leaf: &str) -> String {
 
 fn last_verdict(evidence: &[Vec<u8>]) -> SelfEvidence {
     SelfEvidence::decode(evidence.last().expect("some SELF_EVIDENCE")).unwrap()
-}
-
-/// Waits until each of `actors` has published an `ACTOR_STATUS` on `url` (then it listens).
-fn await_status(url: &str, actors: &[&str]) {
-    let bus = bus::ZenohBus::open(url).unwrap();
-    let (tx, rx) = std::sync::mpsc::channel();
-    let _s = bus
-        .subscribe_msg::<ActorStatus, _>("ACTOR_STATUS", ChannelStats::new(), move |m| {
-            let _ = tx.send(m.msg.actor);
-        })
-        .unwrap();
-    let mut missing = actors.to_vec();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while !missing.is_empty() {
-        assert!(Instant::now() < deadline, "no status from {missing:?}");
-        if let Ok(a) = rx.recv_timeout(Duration::from_millis(100)) {
-            missing.retain(|m| *m != a);
-        }
-    }
 }
 
 /// One trial of `scene` over the three hosts, recorded on the hub to `out/run.lcm`.
@@ -132,84 +112,6 @@ fn three_hosts_decide_and_the_hub_log_replays_bit_for_bit_on_one_machine() {
     let endpoint = format!("tcp/127.0.0.1:{}", support::port());
     let bus = format!("zenoh://{}", endpoint.trim_start_matches("tcp/"));
     let _router = Proc::selfother("router", &["router", "--listen", &endpoint], &[]);
-    let replayed_log = d.join("replayed.lcm");
-    let replayed_arg = replayed_log.to_str().unwrap();
-    let mut recorder = Proc::selfother(
-        "recorder",
-        &[
-            "record",
-            "--bus",
-            &bus,
-            "-o",
-            replayed_arg,
-            "--channel",
-            "SELF_EVIDENCE",
-        ],
-        &[],
-    );
-    assert!(
-        recorder.until("recording", Duration::from_secs(60)),
-        "{}",
-        recorder.text()
-    );
-    let mut actors: Vec<Proc> = [
-        &["actor", "perception"][..],
-        &["actor", "contingency"],
-        &["actor", "forward-model"],
-        &["actor", "inference", "--seed", "1"],
-        &["actor", "evidence"],
-    ]
-    .iter()
-    .map(|args| {
-        let mut args = args.to_vec();
-        args.extend(["--bus", &bus]);
-        Proc::selfother(args[1], &args, &[])
-    })
-    .collect();
-    await_status(
-        &bus,
-        &[
-            "perception",
-            "contingency",
-            "forward-model",
-            "inference",
-            "evidence",
-        ],
-    );
-    let mirror_log = mirror.join("run.lcm");
-    let mut replay = Proc::selfother(
-        "replay",
-        &[
-            "replay",
-            mirror_log.to_str().unwrap(),
-            "--bus",
-            &bus,
-            "--channel",
-            "JOINT_STATE|CAMERA_RGB",
-            "--speed",
-            "0.5",
-        ],
-        &[],
-    );
-    assert!(
-        replay.wait(Duration::from_secs(600)).success(),
-        "{}",
-        replay.text()
-    );
-    // The last frame's answer, then the rest.
-    std::thread::sleep(Duration::from_secs(3));
-    for a in &mut actors {
-        a.interrupt();
-    }
-    assert!(recorder.interrupt().success(), "{}", recorder.text());
-    let replayed = support::logged(&replayed_log, "SELF_EVIDENCE");
-    assert_eq!(replayed.len(), live.len(), "one SELF_EVIDENCE per frame");
-    for (i, (a, b)) in live.iter().zip(&replayed).enumerate() {
-        assert!(
-            a == b,
-            "SELF_EVIDENCE {i} differs:\nlive     {:?}\nreplayed {:?}",
-            SelfEvidence::decode(a),
-            SelfEvidence::decode(b)
-        );
-    }
+    let replayed = d.join("replayed.lcm");
+    support::replay_through_actors(&bus, &mirror.join("run.lcm"), &replayed, &live);
 }

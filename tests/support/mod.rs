@@ -1,6 +1,7 @@
 //! What the tests that start real servers share: child processes in their own process groups
 //! (stopped with SIGINT, then SIGKILL, when dropped: nothing outlives a test), their output
-//! collected, a roscore of the test's own on a loopback port, and ports unique to the test run.
+//! collected, a roscore of the test's own on a loopback port, ports unique to the test run,
+//! and a recorded trial replayed through fresh actor processes.
 
 #![allow(dead_code)]
 
@@ -8,10 +9,24 @@ pub mod netns;
 
 use std::io::{BufRead, BufReader};
 use std::os::unix::process::CommandExt;
+use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicU16, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
+
+use bus::{BusExt, ChannelStats};
+use lcmtypes::selfother::{ActorStatus, SelfEvidence};
+use lcmtypes::Message;
+
+/// The algorithm actors, each a `selfother actor NAME`.
+pub const ACTORS: [&str; 5] = [
+    "perception",
+    "contingency",
+    "forward-model",
+    "inference",
+    "evidence",
+];
 
 /// A port no other test of this run (or of a run in parallel) uses: from the process id, then
 /// counting up.
@@ -59,6 +74,101 @@ pub fn logged(path: &std::path::Path, channel: &str) -> Vec<Vec<u8>> {
         }
     }
     out
+}
+
+/// Waits until each of `actors` has published an `ACTOR_STATUS` on `bus` (then it listens),
+/// at most 60 s.
+pub fn await_status(bus: &dyn bus::Bus, actors: &[&str]) {
+    let (tx, rx) = mpsc::channel();
+    let _s = bus
+        .subscribe_msg::<ActorStatus, _>("ACTOR_STATUS", ChannelStats::new(), move |m| {
+            let _ = tx.send(m.msg.actor);
+        })
+        .unwrap();
+    let mut missing = actors.to_vec();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !missing.is_empty() {
+        assert!(Instant::now() < deadline, "no status from {missing:?}");
+        if let Ok(a) = rx.recv_timeout(Duration::from_millis(100)) {
+            missing.retain(|m| *m != a);
+        }
+    }
+}
+
+/// Replays the camera and joints of the trial recorded in `log` (at half speed, no
+/// simulator) on `bus` through fresh processes of the [`ACTORS`], records what they decide
+/// to `out` and asserts that it is `live`, the trial's `SELF_EVIDENCE`, bit for bit. A Zenoh
+/// bus needs its router running.
+pub fn replay_through_actors(bus: &str, log: &Path, out: &Path, live: &[Vec<u8>]) {
+    let listener = bus::open(bus).unwrap();
+    let out_arg = out.to_str().unwrap();
+    let record = [
+        "record",
+        "--bus",
+        bus,
+        "-o",
+        out_arg,
+        "--channel",
+        "SELF_EVIDENCE",
+    ];
+    let mut recorder = Proc::selfother("recorder", &record, &[]);
+    assert!(
+        recorder.until("recording", Duration::from_secs(60)),
+        "{}",
+        recorder.text()
+    );
+    let mut actors: Vec<Proc> = ACTORS
+        .iter()
+        .map(|a| Proc::selfother(a, &["actor", a, "--bus", bus, "--heartbeat-ms", "200"], &[]))
+        .collect();
+    await_status(&*listener, &ACTORS);
+    let (tx, rx) = mpsc::channel();
+    let _count = listener
+        .subscribe_bytes(
+            "SELF_EVIDENCE",
+            Box::new(move |_, _| {
+                let _ = tx.send(());
+            }),
+        )
+        .unwrap();
+    let log_arg = log.to_str().unwrap();
+    let replay_args = [
+        "replay",
+        log_arg,
+        "--bus",
+        bus,
+        "--channel",
+        "JOINT_STATE|CAMERA_RGB",
+        "--speed",
+        "0.5",
+    ];
+    let mut replay = Proc::selfother("replay", &replay_args, &[]);
+    assert!(
+        replay.wait(Duration::from_secs(600)).success(),
+        "{}",
+        replay.text()
+    );
+    // Until every frame is answered (or nothing more comes for 10 s), then the recorder's
+    // share of it.
+    let mut answered = 0;
+    while answered < live.len() && rx.recv_timeout(Duration::from_secs(10)).is_ok() {
+        answered += 1 + rx.try_iter().count();
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    for a in &mut actors {
+        assert!(a.interrupt().success(), "{}:\n{}", a.name, a.text());
+    }
+    assert!(recorder.interrupt().success(), "{}", recorder.text());
+    let replayed = logged(out, "SELF_EVIDENCE");
+    assert_eq!(replayed.len(), live.len(), "one SELF_EVIDENCE per frame");
+    for (i, (a, b)) in live.iter().zip(&replayed).enumerate() {
+        assert!(
+            a == b,
+            "SELF_EVIDENCE {i} differs:\nlive     {:?}\nreplayed {:?}",
+            SelfEvidence::decode(a),
+            SelfEvidence::decode(b)
+        );
+    }
 }
 
 /// Runs `selfother ARGS` to its end and returns what it printed.
