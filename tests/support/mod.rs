@@ -9,7 +9,7 @@ pub mod netns;
 
 use std::io::{BufRead, BufReader};
 use std::os::unix::process::CommandExt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicU16, Ordering};
 use std::sync::{mpsc, Arc, Mutex};
@@ -41,19 +41,19 @@ pub fn lcm_url(port: u16) -> String {
     format!("udpm://239.255.76.67:{port}?ttl=0&recv_buf_size=4194304")
 }
 
+/// The `ROS_HOME` of the ROS processes of the master on `port` (logs, the pid file): a
+/// folder in the temporary directory, removed when that [`Roscore`] is dropped.
+fn ros_home(port: u16) -> PathBuf {
+    std::env::temp_dir().join(format!("selfother-ros-{port}"))
+}
+
 /// The environment every ROS client of a test gets: its master on loopback.
 pub fn ros_env(port: u16) -> Vec<(String, String)> {
     vec![
         ("ROS_MASTER_URI".into(), format!("http://127.0.0.1:{port}")),
         ("ROS_IP".into(), "127.0.0.1".into()),
         ("ROS_HOSTNAME".into(), "127.0.0.1".into()),
-        (
-            "ROS_HOME".into(),
-            std::env::temp_dir()
-                .join(format!("selfother-ros-{port}"))
-                .display()
-                .to_string(),
-        ),
+        ("ROS_HOME".into(), ros_home(port).display().to_string()),
         // Debian's rospy, not another python3 on PATH.
         (
             "PATH".into(),
@@ -329,10 +329,10 @@ impl Proc {
         let status = self.child.wait().ok();
         self.done = status;
     }
-}
 
-impl Drop for Proc {
-    fn drop(&mut self) {
+    /// Unless it has ended: SIGINT to its group, then (after at most 5 s) SIGKILL to it and
+    /// everything it started. What dropping it does.
+    pub fn stop(&mut self) {
         if self.running() {
             self.group_signal(libc::SIGINT);
             let deadline = Instant::now() + Duration::from_secs(5);
@@ -342,6 +342,12 @@ impl Drop for Proc {
             self.kill_tree();
             let _ = self.child.wait();
         }
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        self.stop();
     }
 }
 
@@ -375,7 +381,9 @@ fn children(pid: u32) -> Vec<u32> {
     .collect()
 }
 
-/// A roscore of the test's own on 127.0.0.1:`port`; stopped when dropped.
+/// A roscore of the test's own on 127.0.0.1:`port`; stopped when dropped, and its
+/// `ROS_HOME` ([`ros_env`]) removed. Drop the ROS clients of a test before its roscore (declare
+/// them after it), so that none writes there once it is gone.
 pub struct Roscore {
     pub port: u16,
     pub proc: Proc,
@@ -418,5 +426,13 @@ impl Roscore {
     /// The environment its clients need.
     pub fn env(&self) -> Vec<(String, String)> {
         ros_env(self.port)
+    }
+}
+
+impl Drop for Roscore {
+    fn drop(&mut self) {
+        // Stopped first, so that nothing of it writes there any more.
+        self.proc.stop();
+        let _ = std::fs::remove_dir_all(ros_home(self.port));
     }
 }
