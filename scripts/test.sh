@@ -8,9 +8,9 @@
 #           python3-rostopic, python3-rosbag and the std/sensor/trajectory message packages
 #           (the stock clients the ROS bridge and the fake TIAGo are tested against)
 #   PyPI:   lcm==1.5.3 in target/pyenv (Python peer for the interop and event-log tests)
-# Then: formatting, clippy, a check of the default (no system package) build, the tests that need
-# the features off, and the whole suite with
-# every feature on.
+# Then: formatting, clippy with every feature and with none (the default build, which needs no
+# system package), the tests that need the features off, and the whole suite with every
+# feature on.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -56,8 +56,8 @@ echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy (all features)"
 cargo clippy --workspace --all-targets --all-features -- -D warnings
-echo "== cargo check (default features: no system package needed)"
-cargo check --workspace --all-targets
+echo "== cargo clippy (default features: no system package needed)"
+cargo clippy --workspace --all-targets -- -D warnings
 echo "== without the lcm and zenoh features: their URLs are refused with the rebuild sentence"
 cargo test -p selfother-bus --lib
 cargo test -p selfother --test launch

@@ -7,9 +7,11 @@ mod support;
 
 use std::time::Duration;
 
+#[cfg(any(feature = "lcm", feature = "zenoh"))]
 use support::Proc;
 
 /// The newest screen a headless monitor printed.
+#[cfg(any(feature = "lcm", feature = "zenoh"))]
 fn last_screen(monitor: &Proc) -> String {
     let text = monitor.text();
     let at = text.rfind("selfother monitor  ").unwrap_or(0);
@@ -17,6 +19,7 @@ fn last_screen(monitor: &Proc) -> String {
 }
 
 /// The screen's row for `actor` in the actors table.
+#[cfg(any(feature = "lcm", feature = "zenoh"))]
 fn actor_row(screen: &str, actor: &str) -> String {
     screen
         .lines()
@@ -25,6 +28,7 @@ fn actor_row(screen: &str, actor: &str) -> String {
         .to_owned()
 }
 
+#[cfg(any(feature = "lcm", feature = "zenoh"))]
 fn monitor(bus: &str) -> Proc {
     Proc::selfother(
         "monitor",

@@ -6,6 +6,7 @@
 use std::path::PathBuf;
 
 /// Where the router listens unless told otherwise: every interface, Zenoh's usual port.
+#[cfg(feature = "zenoh")]
 pub const DEFAULT_LISTEN: &str = "tcp/0.0.0.0:7447";
 
 #[derive(clap::Args)]

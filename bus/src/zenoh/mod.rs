@@ -1,7 +1,7 @@
 //! The Zenoh backend: `zenoh…` buses (cargo feature `zenoh`), across machines and networks
 //! that do not carry multicast.
 //!
-//! Channel `C` travels as the key `selfother/<robot>/C` ([`keys`]) with the same LCM-encoded
+//! Channel `C` travels as the key `selfother/<robot>/C` (`keys.rs`) with the same LCM-encoded
 //! bytes as payload, so a bridge to LCM is a copy. [`url`] tells what a URL configures; [`qos`]
 //! how each channel travels.
 //!

@@ -9,7 +9,7 @@
 use std::any::Any;
 use std::sync::Arc;
 
-use anyhow::{bail, Context};
+use anyhow::bail;
 use bus::Bus;
 use lcmtypes::selfother::{Header, JointState};
 use lcmtypes::Message;
@@ -138,6 +138,8 @@ fn links(port: u16) -> anyhow::Result<(Vec<Link>, Vec<&'static str>)> {
 
 #[cfg(feature = "zenoh")]
 fn zenoh_router(endpoint: &str) -> anyhow::Result<Box<dyn Any>> {
+    use anyhow::Context;
+
     let router = bus::zenoh::Router::start(&[endpoint.to_owned()], None)
         .with_context(|| format!("starting a Zenoh router on {endpoint}"))?;
     Ok(Box::new(router))

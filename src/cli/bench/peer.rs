@@ -66,6 +66,8 @@ impl Peer {
                 return Ok(Self { exe });
             }
         }
+        // Afresh: only what lcm-gen makes now is compiled.
+        let _ = std::fs::remove_dir_all(&gen);
         std::fs::create_dir_all(&gen).with_context(|| format!("creating {}", gen.display()))?;
         run(
             Command::new("lcm-gen")
@@ -81,7 +83,14 @@ impl Peer {
             Command::new("pkg-config").args(["--cflags", "--libs", "lcm"]),
             "pkg-config lcm (Debian: apt-get install liblcm-dev libglib2.0-dev pkg-config)",
         )?;
-        let c_files = TYPES.iter().map(|t| gen.join(format!("selfother_{t}_t.c")));
+        // Every type lcm-gen made, also those a file holds beside its namesake (contingency.lcm
+        // has track_t).
+        let mut c_files: Vec<PathBuf> = std::fs::read_dir(&gen)
+            .with_context(|| format!("listing {}", gen.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "c"))
+            .collect();
+        c_files.sort();
         let cc = std::env::var("CC").unwrap_or_else(|_| "cc".to_owned());
         let tmp = dir.join("lcm_peer.tmp");
         run(
