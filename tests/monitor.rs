@@ -49,29 +49,14 @@ fn monitor(bus: &str) -> Proc {
 #[cfg(feature = "lcm")]
 #[test]
 fn a_trial_over_udpm_its_verdict_and_its_actors_going_silent() {
-    const ACTORS: [&str; 5] = [
-        "perception",
-        "contingency",
-        "forward-model",
-        "inference",
-        "evidence",
-    ];
+    use support::ACTORS;
+
     let url = support::lcm_url(support::port());
     let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("monitor_udpm");
     std::fs::create_dir_all(&d).unwrap();
     let launch = d.join("trial.toml");
-    let mut text = format!("bus = \"{url}\"\n");
-    for a in ACTORS {
-        text.push_str(&format!(
-            "[[node]]\nname = \"{a}\"\nrun = [\"actor\", \"{a}\", \"--heartbeat-ms\", \"200\"]\n"
-        ));
-    }
     // The simulator goes on after the verdict: the test ends the run by killing it all.
-    text.push_str(
-        "[[node]]\nname = \"sim\"\nrun = [\"actor\", \"sim\", \"--scene\", \"mirror\", \"--seed\", \"1\", \
-         \"--clock\", \"lockstep\", \"--barrier\", \"SELF_EVIDENCE\", \"--duration\", \"120\", \
-         \"--start-after\", \"perception,contingency,forward-model,inference,evidence\"]\n",
-    );
+    let text = support::mirror_trial_launch(&url, false, &["--duration", "120"]);
     std::fs::write(&launch, text).unwrap();
 
     let mut monitor = monitor(&url);

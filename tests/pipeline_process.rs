@@ -200,17 +200,10 @@ fn killing_the_forward_model_while_it_trains_costs_a_restart_not_the_verdict() {
     let port = 7684;
     let bus = url(port);
     let launch = d.join("fault.toml");
-    let mut text = format!("bus = \"{bus}\"\nbackoff_ms = 200\n");
-    for a in ACTORS {
-        text.push_str(&format!(
-            "[[node]]\nname = \"{a}\"\nrun = [\"actor\", \"{a}\", \"--heartbeat-ms\", \"200\"]\nrespawn = true\n"
-        ));
-    }
-    text.push_str(
-        "[[node]]\nname = \"sim\"\nrun = [\"actor\", \"sim\", \"--scene\", \"mirror\", \"--seed\", \"1\", \
-         \"--clock\", \"lockstep\", \"--barrier\", \"SELF_EVIDENCE\", \"--duration\", \"60\", \
-         \"--stop-after-verdict\", \"0.5\", \"--start-after\", \
-         \"perception,contingency,forward-model,inference,evidence\"]\nrequired = true\n",
+    let text = support::mirror_trial_launch(
+        &bus,
+        true,
+        &["--duration", "60", "--stop-after-verdict", "0.5"],
     );
     std::fs::write(&launch, text).unwrap();
 

@@ -28,6 +28,41 @@ pub const ACTORS: [&str; 5] = [
     "evidence",
 ];
 
+/// A launch file (TOML) for a lock-step mirror trial on `bus`: the [`ACTORS`] with a 200 ms
+/// heartbeat (restarted 200 ms after a crash if `respawn`), and the simulator (seed 1, waiting
+/// for them, required) with `sim_args` added.
+pub fn mirror_trial_launch(bus: &str, respawn: bool, sim_args: &[&str]) -> String {
+    let mut text = format!("bus = \"{bus}\"\nbackoff_ms = 200\n");
+    for a in ACTORS {
+        text.push_str(&format!(
+            "[[node]]\nname = \"{a}\"\nrun = [\"actor\", \"{a}\", \"--heartbeat-ms\", \"200\"]\n\
+             respawn = {respawn}\n"
+        ));
+    }
+    let start_after = ACTORS.join(",");
+    let mut run = vec![
+        "actor",
+        "sim",
+        "--scene",
+        "mirror",
+        "--seed",
+        "1",
+        "--clock",
+        "lockstep",
+        "--barrier",
+        "SELF_EVIDENCE",
+        "--start-after",
+        &start_after,
+    ];
+    run.extend(sim_args);
+    let run: Vec<String> = run.iter().map(|a| format!("{a:?}")).collect();
+    text.push_str(&format!(
+        "[[node]]\nname = \"sim\"\nrun = [{}]\nrequired = true\n",
+        run.join(", ")
+    ));
+    text
+}
+
 /// A port no other test of this run (or of a run in parallel) uses: from the process id, then
 /// counting up.
 pub fn port() -> u16 {
