@@ -12,16 +12,14 @@
 
 mod support;
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use bus::{Bus, BusExt, ChannelStats, LcmBus};
 use lcmtypes::selfother::{ActorStatus, MdnModel, SelfEvidence, TrainingSet};
 use lcmtypes::Message;
-use support::ACTORS;
+use support::{Proc, ACTORS};
 
 fn url(port: u16) -> String {
     format!("udpm://239.255.76.67:{port}?ttl=0&recv_buf_size=4194304")
@@ -34,86 +32,22 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
-/// A child whose stderr is collected.
-struct Proc {
-    name: String,
-    child: Child,
-    output: Arc<Mutex<Vec<String>>>,
-}
-
-fn spawn(name: &str, args: &[&str]) -> Proc {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_selfother"))
-        .args(args)
-        .env("SELFOTHER_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let output = Arc::new(Mutex::new(Vec::new()));
-    for pipe in [
-        Box::new(child.stdout.take().unwrap()) as Box<dyn std::io::Read + Send>,
-        Box::new(child.stderr.take().unwrap()),
-    ] {
-        let output = Arc::clone(&output);
-        std::thread::spawn(move || {
-            for line in BufReader::new(pipe).lines().map_while(Result::ok) {
-                output.lock().unwrap().push(line);
-            }
-        });
-    }
-    Proc {
-        name: name.into(),
-        child,
-        output,
-    }
-}
-
-impl Proc {
-    fn text(&self) -> String {
-        self.output.lock().unwrap().join("\n")
-    }
-
-    fn signal(&self, sig: libc::c_int) {
-        // SAFETY: kill(2) on a child we spawned.
-        unsafe {
-            libc::kill(self.child.id() as libc::pid_t, sig);
-        }
-    }
-
-    /// Waits for the process to end by itself.
-    fn wait(&mut self, timeout: Duration) -> std::process::ExitStatus {
-        let deadline = Instant::now() + timeout;
-        loop {
-            if let Some(status) = self.child.try_wait().unwrap() {
-                return status;
-            }
-            if Instant::now() > deadline {
-                self.signal(libc::SIGKILL);
-                panic!("{} did not end in {timeout:?}:\n{}", self.name, self.text());
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-
-    /// SIGINT, then waits.
-    fn stop(mut self) -> String {
-        self.signal(libc::SIGINT);
-        let status = self.wait(Duration::from_secs(20));
-        assert!(
-            status.success(),
-            "{} failed: {status}\n{}",
-            self.name,
-            self.text()
-        );
-        self.text()
-    }
+/// SIGINT, then it must end well.
+fn stop(mut p: Proc) {
+    let status = p.interrupt();
+    assert!(
+        status.success(),
+        "{} failed: {status}\n{}",
+        p.name,
+        p.text()
+    );
 }
 
 /// Every algorithm actor as its own process on `bus`.
 fn actors(bus: &str) -> Vec<Proc> {
     ACTORS
         .iter()
-        .map(|a| spawn(a, &["actor", a, "--bus", bus, "--heartbeat-ms", "200"]))
+        .map(|a| Proc::selfother(a, &["actor", a, "--bus", bus, "--heartbeat-ms", "200"], &[]))
         .collect()
 }
 
@@ -126,13 +60,14 @@ fn verdict(evidence: &[Vec<u8>]) -> (i8, String) {
 fn live_trial(scene: &str, port: u16, log: &Path) {
     let bus = url(port);
     let lcm = LcmBus::open(&bus).unwrap();
-    let recorder = spawn(
+    let recorder = Proc::selfother(
         "recorder",
         &["record", "--bus", &bus, "-o", log.to_str().unwrap()],
+        &[],
     );
     let actors = actors(&bus);
     support::await_status(&lcm, &ACTORS);
-    let mut sim = spawn(
+    let mut sim = Proc::selfother(
         "sim",
         &[
             "actor",
@@ -152,13 +87,14 @@ fn live_trial(scene: &str, port: u16, log: &Path) {
             "--stop-after-verdict",
             "0.5",
         ],
+        &[],
     );
     let status = sim.wait(Duration::from_secs(600));
     assert!(status.success(), "sim: {}", sim.text());
     for a in actors {
-        a.stop();
+        stop(a);
     }
-    recorder.stop();
+    stop(recorder);
 }
 
 #[test]
@@ -268,7 +204,7 @@ fn killing_the_forward_model_while_it_trains_costs_a_restart_not_the_verdict() {
         .unwrap()
     };
 
-    let mut launcher = spawn("launch", &["launch", launch.to_str().unwrap()]);
+    let mut launcher = Proc::selfother("launch", &["launch", launch.to_str().unwrap()], &[]);
     support::await_status(&*lcm, &ACTORS);
     // Garbage on every input channel: counted by the actors, nothing else happens.
     for channel in [
