@@ -67,28 +67,10 @@ fn live_trial(scene: &str, port: u16, log: &Path) {
     );
     let actors = actors(&bus);
     support::await_status(&lcm, &ACTORS);
-    let mut sim = Proc::selfother(
-        "sim",
-        &[
-            "actor",
-            "sim",
-            "--bus",
-            &bus,
-            "--scene",
-            scene,
-            "--seed",
-            "1",
-            "--clock",
-            "lockstep",
-            "--barrier",
-            "SELF_EVIDENCE",
-            "--duration",
-            "60",
-            "--stop-after-verdict",
-            "0.5",
-        ],
-        &[],
-    );
+    let mut args = vec!["actor", "sim", "--bus", &bus];
+    args.extend(support::lockstep_sim(scene));
+    args.extend(["--duration", "60", "--stop-after-verdict", "0.5"]);
+    let mut sim = Proc::selfother("sim", &args, &[]);
     let status = sim.wait(Duration::from_secs(600));
     assert!(status.success(), "sim: {}", sim.text());
     for a in actors {

@@ -40,20 +40,9 @@ pub fn mirror_trial_launch(bus: &str, respawn: bool, sim_args: &[&str]) -> Strin
         ));
     }
     let start_after = ACTORS.join(",");
-    let mut run = vec![
-        "actor",
-        "sim",
-        "--scene",
-        "mirror",
-        "--seed",
-        "1",
-        "--clock",
-        "lockstep",
-        "--barrier",
-        "SELF_EVIDENCE",
-        "--start-after",
-        &start_after,
-    ];
+    let mut run = vec!["actor", "sim"];
+    run.extend(lockstep_sim("mirror"));
+    run.extend(["--start-after", &start_after]);
     run.extend(sim_args);
     let run: Vec<String> = run.iter().map(|a| format!("{a:?}")).collect();
     text.push_str(&format!(
@@ -61,6 +50,21 @@ pub fn mirror_trial_launch(bus: &str, respawn: bool, sim_args: &[&str]) -> Strin
         run.join(", ")
     ));
     text
+}
+
+/// The simulator's arguments for a lock-step trial of `scene` (seed 1) that waits for each
+/// frame's `SELF_EVIDENCE`.
+pub fn lockstep_sim(scene: &str) -> [&str; 8] {
+    [
+        "--scene",
+        scene,
+        "--seed",
+        "1",
+        "--clock",
+        "lockstep",
+        "--barrier",
+        "SELF_EVIDENCE",
+    ]
 }
 
 /// A port no other test of this run (or of a run in parallel) uses: from the process id, then
