@@ -96,6 +96,10 @@ fn deliver(rx: mpsc::Receiver<Job>) {
 
 impl Bus for InprocBus {
     fn publish(&self, channel: &str, data: &[u8]) -> Result<(), BusError> {
+        self.publish_owned(channel, data.to_vec())
+    }
+
+    fn publish_owned(&self, channel: &str, data: Vec<u8>) -> Result<(), BusError> {
         self.send(Job::Deliver(Received {
             channel: channel.into(),
             data: data.into(),

@@ -31,6 +31,7 @@ pub mod zenoh;
 use std::sync::Arc;
 use std::time::Duration;
 
+pub use bytes::Bytes;
 pub use error::BusError;
 pub use inproc::InprocBus;
 #[cfg(feature = "lcm")]
@@ -46,8 +47,9 @@ pub use zenoh::ZenohBus;
 pub struct Received {
     /// The channel it was published on.
     pub channel: Arc<str>,
-    /// The payload: an LCM-encoded message (fingerprint first), or any bytes.
-    pub data: Arc<[u8]>,
+    /// The payload: an LCM-encoded message (fingerprint first), or any bytes. Cloning it
+    /// shares the bytes: the in-process bus hands every subscriber the publisher's buffer.
+    pub data: Bytes,
 }
 
 /// A subscriber's callback. It runs on the bus's delivery thread: keep it short, hand work on
@@ -64,6 +66,13 @@ pub type BytesHandler = Box<dyn FnMut(&Arc<str>, &[u8]) + Send + 'static>;
 pub trait Bus: Send + Sync {
     /// Publishes `data` on `channel`.
     fn publish(&self, channel: &str, data: &[u8]) -> Result<(), BusError>;
+
+    /// Publishes `data`, which the bus may keep instead of copying (the in-process bus passes
+    /// the buffer itself to the subscribers; a camera frame is then never copied between the
+    /// simulator and perception). The default goes through [`Bus::publish`].
+    fn publish_owned(&self, channel: &str, data: Vec<u8>) -> Result<(), BusError> {
+        self.publish(channel, &data)
+    }
 
     /// Calls `handler` for every message whose channel matches `pattern` (a regular expression
     /// matched against the whole channel name). Delivery stops when the returned

@@ -117,8 +117,7 @@ impl ChannelStats {
 pub trait BusExt: Bus {
     /// Encodes `msg` and publishes it on `channel`.
     fn publish_msg<M: Message>(&self, channel: &str, msg: &M) -> Result<(), BusError> {
-        let bytes = msg.encode()?;
-        self.publish(channel, &bytes)
+        self.publish_owned(channel, msg.encode()?)
     }
 
     /// Decodes every message on channels matching `pattern` as `M` and calls `handler` with

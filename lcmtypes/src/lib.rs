@@ -15,6 +15,7 @@ extern crate self as lcmtypes;
 
 pub mod runtime;
 pub mod testing;
+pub mod view;
 
 pub use runtime::{
     peek_fingerprint, peek_header, DecodeError, DecodeErrorKind, EncodeError, Message, Primitive,

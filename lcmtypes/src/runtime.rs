@@ -43,28 +43,42 @@ pub trait Message: Sized {
     /// Decodes a whole message: fingerprint, fields, and nothing after them.
     fn decode(data: &[u8]) -> Result<Self, DecodeError> {
         let mut r = Reader::new(data);
-        let fp = r
-            .u64()
-            .map_err(|k| DecodeError::new(Self::TYPE_NAME, "(fingerprint)", k))?;
-        if fp != Self::FINGERPRINT {
-            return Err(DecodeError::new(
-                Self::TYPE_NAME,
-                "(fingerprint)",
-                DecodeErrorKind::Fingerprint {
-                    expected: Self::FINGERPRINT,
-                    found: fp,
-                },
-            ));
-        }
+        read_fingerprint::<Self>(&mut r)?;
         let msg = Self::decode_body(&mut r)?;
-        if r.remaining() != 0 {
-            return Err(DecodeError::new(
-                Self::TYPE_NAME,
-                "(end)",
-                DecodeErrorKind::TrailingBytes(r.remaining()),
-            ));
-        }
+        expect_end::<Self>(&r)?;
         Ok(msg)
+    }
+}
+
+/// Reads the fingerprint at the start of a message and checks it is `M`'s (the first step
+/// of [`Message::decode`], for readers that decode a message their own way, such as
+/// [`crate::view`]).
+pub fn read_fingerprint<M: Message>(r: &mut Reader<'_>) -> Result<(), DecodeError> {
+    let fp = r
+        .u64()
+        .map_err(|k| DecodeError::new(M::TYPE_NAME, "(fingerprint)", k))?;
+    if fp != M::FINGERPRINT {
+        return Err(DecodeError::new(
+            M::TYPE_NAME,
+            "(fingerprint)",
+            DecodeErrorKind::Fingerprint {
+                expected: M::FINGERPRINT,
+                found: fp,
+            },
+        ));
+    }
+    Ok(())
+}
+
+/// Checks that nothing follows the fields of an `M` (the last step of [`Message::decode`]).
+pub fn expect_end<M: Message>(r: &Reader<'_>) -> Result<(), DecodeError> {
+    match r.remaining() {
+        0 => Ok(()),
+        n => Err(DecodeError::new(
+            M::TYPE_NAME,
+            "(end)",
+            DecodeErrorKind::TrailingBytes(n),
+        )),
     }
 }
 

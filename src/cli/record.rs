@@ -44,7 +44,7 @@ pub struct Args {
 struct Arrival {
     timestamp_us: u64,
     channel: Arc<str>,
-    data: Arc<[u8]>,
+    data: bus::Bytes,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

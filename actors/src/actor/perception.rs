@@ -2,8 +2,8 @@
 //! moving blob s_v and the flow histogram from dense optical flow between frames n−1 and n.
 //! The first frame has no predecessor: its features say nothing was detected.
 
-use lcmtypes::selfother::{Image, VisualFeatures};
-use lcmtypes::Message;
+use lcmtypes::selfother::VisualFeatures;
+use lcmtypes::view::ImageView;
 
 use super::node::{header, Node, NodeError, Outbox};
 use crate::channels::{CAMERA_RGB, VISUAL_FEATURES};
@@ -23,8 +23,9 @@ impl PerceptionNode {
         })
     }
 
-    /// The features of one frame (what [`Node::handle`] publishes).
-    pub fn features(&mut self, img: &Image) -> Result<VisualFeatures, NodeError> {
+    /// The features of one frame (what [`Node::handle`] publishes). The frame is read where
+    /// the bus holds it ([`ImageView`]): never copied.
+    pub fn features(&mut self, img: &ImageView<'_>) -> Result<VisualFeatures, NodeError> {
         let bad = |why: String| Err(NodeError::rejected(why));
         let (Ok(width), Ok(height)) = (u32::try_from(img.width), u32::try_from(img.height)) else {
             return bad(format!(
@@ -45,7 +46,7 @@ impl PerceptionNode {
         let h = header(PerceptionNode::NAME, img.header.utime, img.header.seq);
         let features = self
             .perception
-            .push(&img.data, width, height, &img.encoding)
+            .push(img.data, width, height, &img.encoding)
             .map_err(NodeError::rejected)?;
         self.frames += 1;
         Ok(match features {
@@ -64,7 +65,7 @@ impl Node for PerceptionNode {
     const LATEST_ONLY: &'static [&'static str] = &[CAMERA_RGB];
 
     fn handle(&mut self, _: &str, data: &[u8], out: &mut Outbox) -> Result<(), NodeError> {
-        let img = Image::decode(data)?;
+        let img = ImageView::decode(data)?;
         let features = self.features(&img)?;
         out.publish(VISUAL_FEATURES, &features)
     }

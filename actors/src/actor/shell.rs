@@ -1,5 +1,6 @@
 //! The one actix actor that runs any [`Node`]: bus messages arrive in its mailbox (the bus
-//! handler only copies the bytes and `do_send`s them, so the bus thread never waits), the
+//! handler only takes a reference to the bytes and `do_send`s it, so the bus thread never
+//! waits and a camera frame on the in-process bus is never copied), the
 //! node handles them one at a time in arrival order, and the shell publishes the outputs,
 //! counts everything per channel and publishes an `ACTOR_STATUS` heartbeat.
 //!
@@ -17,7 +18,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use actix::{Actor, ActorContext, Addr, AsyncContext, Context, Handler, Message as ActixMessage};
-use bus::{Bus, BusError, Subscription};
+use bus::{Bus, BusError, Bytes, Received, Subscription};
 use lcmtypes::selfother::{ActorStatus, ChannelCounters};
 use lcmtypes::{peek_header, Message};
 
@@ -34,30 +35,30 @@ struct Input {
 }
 
 enum Payload {
-    Bytes(Vec<u8>),
+    Bytes(Bytes),
     Slot(Arc<Slot>),
 }
 
 /// The one waiting message of a newest-wins channel, and how many it replaced.
 #[derive(Default)]
 struct Slot {
-    waiting: Mutex<Option<Vec<u8>>>,
+    waiting: Mutex<Option<Bytes>>,
     superseded: AtomicI64,
 }
 
 impl Slot {
     /// Puts `data` in; true when the slot was empty (the actor needs a wake-up).
-    fn put(&self, data: &[u8]) -> bool {
+    fn put(&self, data: &Bytes) -> bool {
         let mut waiting = self.waiting.lock().unwrap_or_else(|p| p.into_inner());
         let was_empty = waiting.is_none();
         if !was_empty {
             self.superseded.fetch_add(1, Ordering::Relaxed);
         }
-        *waiting = Some(data.to_vec());
+        *waiting = Some(data.clone());
         was_empty
     }
 
-    fn take(&self) -> Option<Vec<u8>> {
+    fn take(&self) -> Option<Bytes> {
         self.waiting
             .lock()
             .unwrap_or_else(|p| p.into_inner())
@@ -161,17 +162,17 @@ pub fn spawn<N: Node>(
                 .iter()
                 .find(|(c, _)| &**c == *channel)
                 .map(|(_, s)| Arc::clone(s));
-            bus.subscribe_bytes(
+            bus.subscribe(
                 channel,
-                Box::new(move |channel: &Arc<str>, data: &[u8]| {
+                Box::new(move |r: &Received| {
                     let data = match &slot {
-                        None => Payload::Bytes(data.to_vec()),
-                        Some(slot) if slot.put(data) => Payload::Slot(Arc::clone(slot)),
+                        None => Payload::Bytes(r.data.clone()),
+                        Some(slot) if slot.put(&r.data) => Payload::Slot(Arc::clone(slot)),
                         // A wake-up is on its way already: it will take these bytes.
                         Some(_) => return,
                     };
                     addr.do_send(Input {
-                        channel: Arc::clone(channel),
+                        channel: Arc::clone(&r.channel),
                         data,
                     })
                 }),
@@ -197,7 +198,7 @@ impl<N: Node> NodeActor<N> {
     fn publish(&mut self, out: &mut Outbox) {
         let outputs: Vec<_> = out.drain().collect();
         for (channel, bytes) in outputs {
-            match self.bus.publish(channel, &bytes) {
+            match self.bus.publish_owned(channel, bytes) {
                 Ok(()) => {
                     self.counters(channel).published += 1;
                     self.totals.published += 1;

@@ -1,9 +1,10 @@
 //! What runs on an [`super::LcmBus`]'s handle thread when liblcm dispatches a message: the C
 //! callback, and the per-subscription state it reaches through liblcm's `userdata`.
 //!
-//! A [`crate::BytesHandler`] (what [`crate::BusExt::subscribe_msg`] and actors use) borrows the
-//! payload straight from liblcm's receive buffer: no copy. A [`crate::Handler`] gets an owned
-//! [`Received`]: the payload is copied once into an `Arc<[u8]>` per message, however many
+//! A [`crate::BytesHandler`] (what [`crate::BusExt::subscribe_msg`] uses) borrows the
+//! payload straight from liblcm's receive buffer: no copy. A [`crate::Handler`] (what actors
+//! use: they keep the bytes) gets an owned [`Received`]: the payload is copied once into a
+//! shared [`Bytes`] per message, however many
 //! such subscriptions match it, and only if one does. Channel names are interned per handle
 //! thread, so a message costs at most one allocation. Nothing unwinds into liblcm: a
 //! panicking handler is caught, counted, logged (the 1st, 2nd, 4th … time) and its
@@ -18,7 +19,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use super::ffi::lcm_recv_buf_t;
 use crate::handler::AnyHandler;
-use crate::Received;
+use crate::{Bytes, Received};
 
 /// How many distinct channel names a handle thread remembers before starting over.
 const MAX_INTERNED_CHANNELS: usize = 1024;
@@ -118,7 +119,7 @@ struct Current {
     rbuf: *const lcm_recv_buf_t,
     channel: Arc<str>,
     /// The owned copy of the payload, made for the first [`crate::Handler`] that wants one.
-    data: Option<Arc<[u8]>>,
+    data: Option<Bytes>,
 }
 
 /// The message being dispatched and the interned channel names of one handle thread.
@@ -170,11 +171,9 @@ impl DispatchCache {
         // SAFETY: the caller's contract.
         let channel = unsafe { self.channel(rbuf, channel) };
         // SAFETY: the caller's contract; the bytes are copied before the callback returns.
-        let copy = || Arc::from(unsafe { payload(rbuf) });
+        let copy = || Bytes::copy_from_slice(unsafe { payload(rbuf) });
         let data = match &mut self.current {
-            Some(current) if current.rbuf == rbuf => {
-                Arc::clone(current.data.get_or_insert_with(copy))
-            }
+            Some(current) if current.rbuf == rbuf => current.data.get_or_insert_with(copy).clone(),
             _ => copy(),
         };
         Received { channel, data }

@@ -193,7 +193,7 @@ impl ZenohBus {
                     }
                     let received = Received {
                         channel: channel.into(),
-                        data: sample.payload().to_bytes().as_ref().into(),
+                        data: sample.payload().to_bytes().into_owned().into(),
                     };
                     // The bus may be closing; then nobody is listening any more.
                     let _ = queue.send(Job::Deliver(Arc::clone(&cell), received));
@@ -259,8 +259,12 @@ fn deliver(rx: mpsc::Receiver<Job>) {
 
 impl Bus for ZenohBus {
     fn publish(&self, channel: &str, data: &[u8]) -> Result<(), BusError> {
+        self.publish_owned(channel, data.to_vec())
+    }
+
+    fn publish_owned(&self, channel: &str, data: Vec<u8>) -> Result<(), BusError> {
         self.publisher(channel)?
-            .put(data.to_vec())
+            .put(data)
             .wait()
             .map_err(|e| BusError::Publish {
                 channel: channel.to_owned(),
