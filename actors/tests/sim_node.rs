@@ -19,11 +19,15 @@ const LOCKSTEP: ClockMode = ClockMode::LockStep {
     timeout: Duration::from_secs(10),
 };
 
+/// A run of `scene` whose camera delivers each frame the tick it takes it (no latency: the
+/// counts below are per tick).
 fn config(scene: SceneKind, clock: ClockMode, duration_s: f64, wave: bool) -> SimNodeConfig {
+    let mut scene = SceneConfig::new(scene, 3);
+    scene.camera.latency_frames = 0;
     SimNodeConfig {
         duration_s: Some(duration_s),
         wave,
-        ..SimNodeConfig::new(SceneConfig::new(scene, 3), clock)
+        ..SimNodeConfig::new(scene, clock)
     }
 }
 
@@ -226,4 +230,40 @@ fn lost_frames_are_not_published_nor_waited_for_in_lock_step() {
         frames.windows(2).any(|w| w[1] > w[0] + 1),
         "gaps in {frames:?}"
     );
+}
+
+/// Frames and truths of a lock-step wave (the arm ignores the bus, so the world is the same
+/// whatever the latency), each with the number of joint states published before it.
+fn frames_with_latency(latency: u32) -> Vec<(u64, String, Vec<u8>)> {
+    let bus = InprocBus::new("inproc");
+    let (_s, rx) = collect(&*bus, "JOINT_STATE|CAMERA_RGB|SIM_TRUTH");
+    let mut c = config(SceneKind::Mirror, LOCKSTEP, 0.5, true);
+    c.scene.camera.latency_frames = latency;
+    let report = run_on(&bus, c);
+    let mut states = 0;
+    drain(&rx, JOINT_STATE, report.joint_states)
+        .into_iter()
+        .filter_map(|(channel, data)| match channel == JOINT_STATE {
+            true => {
+                states += 1;
+                None
+            }
+            false => Some((states, channel, data)),
+        })
+        .collect()
+}
+
+#[test]
+fn camera_latency_delays_each_frame_and_changes_no_byte() {
+    let now = frames_with_latency(0);
+    let late = frames_with_latency(2);
+    // 16 frames in 0.5 s; the last two are still in the darkroom when the run ends.
+    assert_eq!(now.len(), 2 * 16);
+    assert_eq!(late.len(), 2 * 14);
+    for (k, (a, b)) in now.iter().zip(&late).enumerate() {
+        // The same bytes: the header too, so a late frame keeps the time it was taken.
+        assert_eq!((&a.1, &a.2), (&b.1, &b.2), "message {k}");
+        // Frame n goes out when frame n+2 is taken: 2/30 s later, 3 or 4 joint states (50 Hz).
+        assert!((3..=4).contains(&(b.0 - a.0)), "message {k}: {} -> {}", a.0, b.0);
+    }
 }

@@ -223,6 +223,10 @@ pub struct CameraConfig {
     /// Probability that a rendered frame is lost on its way (not published as `CAMERA_RGB`),
     /// drawn per frame from the seed's `camera-drop` stream (0 = none).
     pub drop_probability: f64,
+    /// Frames between taking a frame and its delivery: frame n reaches the bus when frame
+    /// n + latency_frames is taken (at 30 Hz, 1 is 33 ms, what a USB camera and its driver
+    /// take), stamped with the time it was taken. At most 30.
+    pub latency_frames: u32,
 }
 
 impl Default for CameraConfig {
@@ -233,6 +237,7 @@ impl Default for CameraConfig {
             flicker: 0.0,
             flicker_hz: 7.0,
             drop_probability: 0.0,
+            latency_frames: 1,
         }
     }
 }
@@ -471,6 +476,9 @@ impl SceneConfig {
         non_negative("camera.drop_probability", c.drop_probability)?;
         if c.drop_probability > 1.0 {
             return Err(err("camera.drop_probability", "must be at most 1"));
+        }
+        if c.latency_frames > 30 {
+            return Err(err("camera.latency_frames", "must be at most 30"));
         }
         let rm = &self.room;
         for v in [rm.back, rm.front, rm.half_width, rm.height] {

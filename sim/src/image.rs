@@ -119,14 +119,36 @@ impl Image {
 
     /// The `CAMERA_RGB` message for this frame.
     pub fn to_lcm(&self, header: lcmtypes::selfother::Header) -> lcmtypes::selfother::Image {
+        self.message(header, self.data.clone())
+    }
+
+    /// The encoded `CAMERA_RGB` message of this frame, its pixels copied once: into the
+    /// message's bytes (they move into the message for the encoding, and back).
+    pub fn encode_lcm(
+        &mut self,
+        header: lcmtypes::selfother::Header,
+    ) -> Result<Vec<u8>, lcmtypes::EncodeError> {
+        use lcmtypes::Message;
+        let data = std::mem::take(&mut self.data);
+        let mut msg = self.message(header, data);
+        let bytes = msg.encode();
+        self.data = std::mem::take(&mut msg.data);
+        bytes
+    }
+
+    fn message(
+        &self,
+        header: lcmtypes::selfother::Header,
+        data: Vec<u8>,
+    ) -> lcmtypes::selfother::Image {
         lcmtypes::selfother::Image {
             header,
             width: self.width as i32,
             height: self.height as i32,
             row_stride: self.row_stride() as i32,
             encoding: self.encoding.name().to_string(),
-            size: self.data.len() as i32,
-            data: self.data.clone(),
+            size: data.len() as i32,
+            data,
         }
     }
 }

@@ -9,7 +9,8 @@
 //!   agents; [`model`]: TIAGo and a person as solids ([`shape`], [`material`]).
 //! - [`render`]: the CPU renderer; [`image`]: frames; [`truth`]: per-frame truth; [`flow`]:
 //!   true optical flow; [`png`]: PNG files and contact sheets.
-//! - [`world::Sim`]: all of it together, stepped tick by tick.
+//! - [`world::Sim`]: all of it together, stepped tick by tick; [`imager`]: the camera apart
+//!   from the world (a frame is an [`Exposure`] of the world, developed by the [`Imager`]).
 //!
 //! ```
 //! use sim::{config::{SceneConfig, SceneKind}, world::Sim};
@@ -23,6 +24,7 @@ pub mod camera;
 pub mod config;
 pub mod flow;
 pub mod image;
+pub mod imager;
 pub mod material;
 pub mod mirror;
 pub mod model;
@@ -39,4 +41,5 @@ pub mod world;
 pub use config::{SceneConfig, SceneKind};
 /// TIAGo's URDF chains live with the other TIAGo facts, in the `tiago` crate.
 pub use tiago::kinematics;
-pub use world::Sim;
+pub use imager::{Exposure, Imager};
+pub use world::{Sim, World};

@@ -1,19 +1,22 @@
 //! A whole simulation run without any bus or clock: our robot's joint integrator, the scene
-//! and its agents, the renderer. Time is the physics tick count; [`Sim::step`] advances one
-//! tick and says whether a joint state and a camera frame are due on it. The arm obeys
-//! [`Sim::command`] (bus commands) or follows the built-in wave ([`Sim::wave_command`]).
+//! and its agents ([`World`]), and the camera ([`Imager`]). Time is the physics tick count;
+//! [`World::step`] advances one tick and says whether a joint state and a camera frame are
+//! due on it. The arm obeys [`World::command`] (bus commands) or follows the built-in wave
+//! ([`World::wave_command`]). A frame is taken in two steps, [`World::expose`] then
+//! [`Imager::develop`]; [`Sim::render`] does both, and [`Sim::into_parts`] hands out the two
+//! halves for a caller that develops frame n while the world moves on.
 
 use crate::camera::Intrinsics;
 use crate::config::SceneConfig;
 use crate::flow::FlowField;
 use crate::image::Image;
+use crate::imager::{Exposure, Imager};
 use crate::kinematics::{forward, Frames};
 use crate::motion::Wave;
 use crate::render::Renderer;
 use crate::rng::Rng;
 use crate::robot::{CommandOutcome, JointReading, Robot, StepReport};
-use crate::scene::{HandRef, Scene, SceneError};
-use crate::shape::Primitive;
+use crate::scene::{Scene, SceneError};
 use crate::truth::Truth;
 
 /// What became due on a tick.
@@ -26,24 +29,27 @@ pub struct Tick {
     pub robot: StepReport,
 }
 
-/// One simulation run.
+/// Everything of a run but the camera: our robot, the scene and its agents, the clock.
 #[derive(Debug, Clone)]
-pub struct Sim {
+pub struct World {
     config: SceneConfig,
     intrinsics: Intrinsics,
     scene: Scene,
     robot: Robot,
     wave: Wave,
     frames: Frames,
-    renderer: Renderer,
     tick: u64,
     frame: u64,
-    dynamics: Vec<Primitive>,
-    hands: Vec<HandRef>,
-    truth: Truth,
-    /// Draws whether each rendered frame is lost (`camera.drop_probability`).
+    /// Draws whether each frame taken is lost (`camera.drop_probability`).
     drops: Rng,
     dropped: bool,
+}
+
+/// One simulation run: the world and its camera. It derefs to the [`World`].
+#[derive(Debug, Clone)]
+pub struct Sim {
+    world: World,
+    imager: Imager,
 }
 
 /// Whether a clock of `hz` ticks between physics ticks `tick − 1` and `tick`.
@@ -84,25 +90,83 @@ impl Sim {
             config.seed,
         );
         let truth = Truth::new(config.scene.name(), config.seed, scene.mirror.as_ref());
+        let imager = Imager::new(renderer, truth, intrinsics, scene.mirror);
         let drops = Rng::stream(config.seed, "camera-drop");
-        Ok(Self {
+        let world = World {
             config,
             intrinsics,
             scene,
             robot,
             wave,
             frames,
-            renderer,
             tick: 0,
             frame: 0,
-            dynamics: Vec::new(),
-            hands: Vec::new(),
-            truth,
             drops,
             dropped: false,
-        })
+        };
+        Ok(Self { world, imager })
     }
 
+    /// The world and the camera apart: take frames with [`World::expose`] and develop them
+    /// with [`Imager::develop`] (where and when the caller likes; the bytes are the same).
+    pub fn into_parts(self) -> (World, Imager) {
+        (self.world, self.imager)
+    }
+
+    /// Takes the next camera frame at the current time: renders it and fills its truth.
+    pub fn render(&mut self) -> &Image {
+        let exposure = self.world.expose();
+        self.imager.develop(&exposure)
+    }
+
+    /// The last frame rendered.
+    pub fn image(&self) -> &Image {
+        self.imager.image()
+    }
+
+    /// The last frame's truth.
+    pub fn truth(&self) -> &Truth {
+        self.imager.truth()
+    }
+
+    /// The last frame's true optical flow (relative to the frame before it).
+    pub fn flow(&self, out: &mut FlowField) {
+        self.imager.flow(out);
+    }
+
+    pub fn renderer(&self) -> &Renderer {
+        self.imager.renderer()
+    }
+
+    /// Runs the built-in wave until the next camera frame is due and renders it.
+    pub fn next_wave_frame(&mut self) -> &Image {
+        if self.frame > 0 {
+            loop {
+                self.wave_command();
+                if self.step().camera {
+                    break;
+                }
+            }
+        }
+        self.render()
+    }
+}
+
+impl std::ops::Deref for Sim {
+    type Target = World;
+
+    fn deref(&self) -> &World {
+        &self.world
+    }
+}
+
+impl std::ops::DerefMut for Sim {
+    fn deref_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+}
+
+impl World {
     pub fn config(&self) -> &SceneConfig {
         &self.config
     }
@@ -192,29 +256,27 @@ impl Sim {
         self.robot.read()
     }
 
-    /// Renders the next camera frame at the current time and fills its truth.
-    pub fn render(&mut self) -> &Image {
+    /// Takes the next camera frame at the current time: what the [`Imager`] needs to draw it.
+    /// Whether the frame is lost on its way is drawn here, per frame from the seed.
+    pub fn expose(&mut self) -> Exposure {
+        let mut e = Exposure {
+            frame: self.frame,
+            t: self.time(),
+            utime: self.utime(),
+            true_position: self.robot.configuration().arm,
+            camera: self.frames.camera,
+            ..Exposure::default()
+        };
         self.scene
-            .dynamics(&self.frames, &mut self.dynamics, &mut self.hands);
-        let t = self.time();
-        self.renderer.render(&self.dynamics, self.frame, t);
-        self.truth.frame = self.frame;
-        self.truth.utime = self.utime();
-        self.truth.true_position = self.robot.configuration().arm;
-        self.truth.locate(
-            &self.hands,
-            &self.renderer,
-            &self.intrinsics,
-            &self.frames.camera,
-            self.scene.mirror.as_ref(),
-        );
+            .dynamics(&self.frames, &mut e.dynamics, &mut e.hands);
         self.frame += 1;
         let p = self.config.camera.drop_probability;
         self.dropped = p > 0.0 && self.drops.chance(p);
-        self.renderer.image()
+        e.dropped = self.dropped;
+        e
     }
 
-    /// Whether the last frame rendered is lost on its way (`camera.drop_probability`, drawn
+    /// Whether the last frame taken is lost on its way (`camera.drop_probability`, drawn
     /// per frame from the seed): the camera took it — its truth is filled, the next frame's
     /// noise and flow are what they would be without the loss — but it is not to be
     /// published.
@@ -222,41 +284,9 @@ impl Sim {
         self.dropped
     }
 
-    /// The last frame rendered.
-    pub fn image(&self) -> &Image {
-        self.renderer.image()
-    }
-
-    /// The last frame's truth.
-    pub fn truth(&self) -> &Truth {
-        &self.truth
-    }
-
-    /// The last frame's true optical flow (relative to the frame before it).
-    pub fn flow(&self, out: &mut FlowField) {
-        self.renderer.flow(out);
-    }
-
-    pub fn renderer(&self) -> &Renderer {
-        &self.renderer
-    }
-
-    /// Frames rendered so far.
+    /// Frames taken so far.
     pub fn frames_rendered(&self) -> u64 {
         self.frame
-    }
-
-    /// Runs the built-in wave until the next camera frame is due and renders it.
-    pub fn next_wave_frame(&mut self) -> &Image {
-        if self.frame > 0 {
-            loop {
-                self.wave_command();
-                if self.step().camera {
-                    break;
-                }
-            }
-        }
-        self.render()
     }
 }
 

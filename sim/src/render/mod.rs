@@ -229,6 +229,11 @@ impl Renderer {
         &self.image
     }
 
+    /// The last frame drawn, mutable: the next [`Renderer::render`] overwrites every byte.
+    pub fn image_mut(&mut self) -> &mut Image {
+        &mut self.image
+    }
+
     /// The id buffer value at pixel (x, y) of the last frame; 0 outside the image.
     pub fn id_at(&self, x: i64, y: i64) -> u16 {
         let (w, h) = (self.cam.width as i64, self.cam.height as i64);

@@ -19,11 +19,19 @@
 //! however long a stage takes (training the forward model). A barrier that does not open in
 //! time is counted and the run goes on.
 //!
+//! The camera develops frames on a thread of its own ([`darkroom`]). With
+//! `camera.latency_frames` = L, frame n is published when frame n+L is taken, stamped with
+//! its capture time, as a real camera delivers a frame a moment after taking it; meanwhile
+//! the darkroom draws the newer frames, so in lock-step the actors' work on frame n and the
+//! drawing of frame n+1 overlap instead of taking turns. Every byte still follows from the
+//! seed: the barrier waits as before, only for an older frame.
+//!
 //! A frame the scene's camera loses (`camera.drop_probability`, [`Sim::frame_dropped`]) is
 //! rendered but not published on `CAMERA_RGB` (its `SIM_TRUTH` still is: a recording shows
 //! which frames were lost), and the barrier does not wait for it: nobody will answer it.
 
 pub mod clock;
+pub mod darkroom;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
@@ -35,9 +43,10 @@ use lcmtypes::selfother::{ActorStatus, Header, JointVelocityCmd};
 use lcmtypes::{peek_fingerprint, peek_header, type_by_fingerprint};
 use sim::robot::CommandOutcome;
 use sim::scene::SceneError;
-use sim::{SceneConfig, Sim};
+use sim::{SceneConfig, Sim, World};
 
 pub use clock::{ClockMode, Pacer};
+use darkroom::{Darkroom, DarkroomError, Developed};
 
 use super::command::{self, ArmLimits};
 use super::deadman::Deadman;
@@ -95,6 +104,8 @@ pub enum SimNodeError {
     Scene(#[from] SceneError),
     #[error(transparent)]
     Bus(#[from] BusError),
+    #[error(transparent)]
+    Camera(#[from] DarkroomError),
 }
 
 /// Counters of a run.
@@ -145,7 +156,9 @@ impl std::fmt::Display for SimNodeReport {
 
 struct Node<'a> {
     bus: &'a dyn Bus,
-    sim: Sim,
+    sim: World,
+    /// Develops the frames the world exposes, on its own thread.
+    darkroom: Darkroom,
     config: SimNodeConfig,
     commands: Receiver<JointVelocityCmd>,
     /// `header.seq` of each message on the barrier channel.
@@ -166,7 +179,8 @@ pub fn run(
     config: SimNodeConfig,
     stop: &AtomicBool,
 ) -> Result<SimNodeReport, SimNodeError> {
-    let sim = Sim::new(config.scene.clone())?;
+    let (sim, imager) = Sim::new(config.scene.clone())?.into_parts();
+    let darkroom = Darkroom::start(imager)?;
     let node_deadman_s = config.scene.robot.command_timeout;
     let stats = ChannelStats::new();
     let (tx, commands) = mpsc::channel();
@@ -199,6 +213,7 @@ pub fn run(
     let mut node = Node {
         bus,
         sim,
+        darkroom,
         config,
         commands,
         answers,
@@ -266,8 +281,8 @@ impl Node<'_> {
         let status_every = self.sim.config().rates.physics_hz.round().max(1.0) as u64;
         let mut due = self.sim.initial_tick();
         loop {
-            if due.camera && self.publish_frame()? {
-                self.await_barrier();
+            if due.camera {
+                self.take_frame()?;
             }
             if due.joint_state {
                 self.publish_joint_state()?;
@@ -285,25 +300,37 @@ impl Node<'_> {
         }
     }
 
-    /// Renders the frame due and publishes it (and its truth); `false`: the camera lost it,
-    /// only its truth went out.
-    fn publish_frame(&mut self) -> Result<bool, BusError> {
-        let seq = self.sim.frames_rendered() as i64;
-        self.sim.render();
-        let header = self.header(seq);
-        let published = !self.sim.frame_dropped();
-        if published {
-            self.bus
-                .publish_msg(CAMERA_RGB, &self.sim.image().to_lcm(header.clone()))?;
+    /// Takes the frame due and publishes the one taken `camera.latency_frames` before it
+    /// (this one, without latency). The darkroom has the newer frames already: it draws them
+    /// while the actors work on the one published.
+    fn take_frame(&mut self) -> Result<(), SimNodeError> {
+        let exposure = self.sim.expose();
+        self.darkroom.expose(exposure)?;
+        let latency = self.sim.config().camera.latency_frames as usize;
+        while self.darkroom.pending() > latency {
+            let developed = self.darkroom.take()?;
+            self.publish_frame(developed)?;
+        }
+        Ok(())
+    }
+
+    /// Publishes a developed frame and its truth (a lost frame: its truth only), then, in
+    /// lock-step, waits for the pipeline to answer it.
+    fn publish_frame(&mut self, developed: Developed) -> Result<(), BusError> {
+        let published = developed.image.is_some();
+        if let Some(image) = developed.image {
+            self.bus.publish_owned(CAMERA_RGB, image)?;
             self.stats.published(CAMERA_RGB);
             self.report.frames += 1;
         } else {
             self.report.frames_dropped += 1;
         }
-        self.bus
-            .publish_msg(SIM_TRUTH, &self.sim.truth().to_lcm(header))?;
+        self.bus.publish_owned(SIM_TRUTH, developed.truth)?;
         self.stats.published(SIM_TRUTH);
-        Ok(published)
+        if published {
+            self.await_barrier(developed.frame as i64);
+        }
+        Ok(())
     }
 
     /// Whether the verdict came long enough ago.
@@ -314,16 +341,15 @@ impl Node<'_> {
         }
     }
 
-    /// Lock-step with a barrier: waits until the pipeline has answered the frame just
+    /// Lock-step with a barrier: waits until the pipeline has answered `frame`, just
     /// published.
-    fn await_barrier(&mut self) {
+    fn await_barrier(&mut self, frame: i64) {
         let Some(barrier) = &self.config.barrier else {
             return;
         };
         if !matches!(self.config.clock, ClockMode::LockStep { .. }) {
             return;
         }
-        let frame = self.sim.frames_rendered() as i64 - 1;
         let deadline = Instant::now() + barrier.timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
