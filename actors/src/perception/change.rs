@@ -8,7 +8,7 @@
 //! of a neighbouring cell changed by more than a threshold. The dilation by one cell keeps the
 //! inside of a moving object whose own texture is uniform.
 
-use super::pyramid::Plane;
+use super::plane::Plane;
 
 /// Marks the cells of `cur` and `prev` (same size) whose value changed by more than
 /// `threshold` grey levels, or that touch such a cell (8-neighbourhood). `out` gets one entry

@@ -18,7 +18,8 @@
 //! and deterministic.
 
 use super::params::DisParams;
-use super::pyramid::{Plane, Pyramid};
+use super::plane::{axis, bilinear, Plane};
+use super::pyramid::Pyramid;
 use super::variational::VariationalRefinement;
 
 /// Per-patch template statistics: Σgx, Σgy and the inverse of the (mean-normalised) Hessian.
@@ -638,26 +639,6 @@ fn grid(len: usize, ps: usize, stride: usize, out: &mut Vec<usize>) {
     out.push(last);
 }
 
-/// Indices and weight of the linear interpolation at coordinate `v` on an axis of `len`.
-#[inline(always)]
-fn axis(v: f32, len: usize) -> (usize, usize, f32) {
-    let v = v.clamp(0.0, (len - 1) as f32);
-    let i0 = v.floor() as usize;
-    let i1 = (i0 + 1).min(len - 1);
-    (i0, i1, v - i0 as f32)
-}
-
-/// Bilinear sample of `p` at (x, y), clamped to the border.
-#[inline(always)]
-pub fn bilinear(p: &Plane, x: f32, y: f32) -> f32 {
-    let (x0, x1, fx) = axis(x, p.width);
-    let (y0, y1, fy) = axis(y, p.height);
-    let w = p.width;
-    let top = p.data[y0 * w + x0] + fx * (p.data[y0 * w + x1] - p.data[y0 * w + x0]);
-    let bot = p.data[y1 * w + x0] + fx * (p.data[y1 * w + x1] - p.data[y1 * w + x0]);
-    top + fy * (bot - top)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -775,7 +756,6 @@ mod tests {
         // Far outside and non-finite: no panic.
         assert_eq!(rows(0, 0, [1e9, -1e9]), [5.0, 5.0, 5.0, 5.0]);
         assert_eq!(rows(0, 0, [f32::NAN, 0.0]), [0.0; 4]);
-        assert!((bilinear(&p, 0.5, 0.5) - 3.5).abs() < 1e-6);
         assert_eq!(
             (floor(-0.5), floor(2.0), floor(2.7), floor(-3.0)),
             (-1, 2, 2, -3)

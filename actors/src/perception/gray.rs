@@ -4,7 +4,7 @@
 //! frame straight to its finest scale with `INTER_AREA`).
 
 use super::error::PerceptionError;
-use super::pyramid::Plane;
+use super::plane::Plane;
 use sim::image::Encoding;
 
 /// Parses a ROS/LCM encoding string: `rgb8` or `bgr8`.

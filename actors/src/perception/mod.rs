@@ -9,6 +9,7 @@ pub mod features;
 pub mod gray;
 pub mod histogram;
 pub mod params;
+pub mod plane;
 pub mod pyramid;
 pub mod simd;
 pub mod stream;

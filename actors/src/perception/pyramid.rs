@@ -4,77 +4,8 @@
 
 use super::error::PerceptionError;
 use super::gray::to_gray_box;
+use super::plane::Plane;
 use sim::image::Encoding;
-
-/// A single-channel f32 image, row-major.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Plane {
-    pub width: usize,
-    pub height: usize,
-    pub data: Vec<f32>,
-}
-
-impl Plane {
-    /// Resizes to `width` x `height` (keeps the allocation; contents unspecified).
-    pub fn resize(&mut self, width: usize, height: usize) {
-        self.width = width;
-        self.height = height;
-        self.data.resize(width * height, 0.0);
-    }
-
-    /// The value at integer (x, y), clamped to the border.
-    #[inline]
-    pub fn at_clamped(&self, x: isize, y: isize) -> f32 {
-        let x = x.clamp(0, self.width as isize - 1) as usize;
-        let y = y.clamp(0, self.height as isize - 1) as usize;
-        self.data[y * self.width + x]
-    }
-
-    /// Writes the 2x2 box average of `src` (odd last rows/columns dropped) into `self`.
-    pub fn halve_from(&mut self, src: &Plane) {
-        let (w, h) = (src.width / 2, src.height / 2);
-        self.resize(w, h);
-        for y in 0..h {
-            let r0 = &src.data[2 * y * src.width..][..2 * w];
-            let r1 = &src.data[(2 * y + 1) * src.width..][..2 * w];
-            let out = &mut self.data[y * w..][..w];
-            for (x, o) in out.iter_mut().enumerate() {
-                *o = 0.25 * (r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1]);
-            }
-        }
-    }
-
-    /// Writes the central-difference gradients of `src` into `gx`, `gy` (one-sided at the
-    /// border), in intensity per pixel.
-    pub fn gradients(src: &Plane, gx: &mut Plane, gy: &mut Plane) {
-        let (w, h) = (src.width, src.height);
-        gx.resize(w, h);
-        gy.resize(w, h);
-        if w == 0 || h == 0 {
-            return;
-        }
-        for y in 0..h {
-            let r = &src.data[y * w..][..w];
-            let o = &mut gx.data[y * w..][..w];
-            if w == 1 {
-                o[0] = 0.0;
-            } else {
-                o[0] = r[1] - r[0];
-                for x in 1..w - 1 {
-                    o[x] = 0.5 * (r[x + 1] - r[x - 1]);
-                }
-                o[w - 1] = r[w - 1] - r[w - 2];
-            }
-            let (ym, yp) = (y.saturating_sub(1), (y + 1).min(h - 1));
-            let sy = if yp - ym == 2 { 0.5 } else { 1.0 };
-            let (a, b) = (&src.data[ym * w..][..w], &src.data[yp * w..][..w]);
-            let o = &mut gy.data[y * w..][..w];
-            for x in 0..w {
-                o[x] = sy * (b[x] - a[x]);
-            }
-        }
-    }
-}
 
 /// A pyramid of `levels.len()` levels of a `width` x `height` frame; `gx`/`gy` hold gradients
 /// for levels `>= grad_from` (empty planes below).
@@ -150,22 +81,6 @@ impl Pyramid {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn halving_averages_and_gradients_are_central() {
-        let mut p = Plane::default();
-        p.resize(4, 2);
-        p.data = vec![0.0, 2.0, 4.0, 6.0, 2.0, 4.0, 6.0, 8.0];
-        let mut q = Plane::default();
-        q.halve_from(&p);
-        assert_eq!((q.width, q.height), (2, 1));
-        assert_eq!(q.data, vec![2.0, 6.0]);
-        let (mut gx, mut gy) = (Plane::default(), Plane::default());
-        Plane::gradients(&p, &mut gx, &mut gy);
-        assert_eq!(gx.data, vec![2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]);
-        assert_eq!(gy.data, vec![2.0; 8]);
-        assert_eq!(p.at_clamped(-3, 9), 2.0);
-    }
 
     #[test]
     fn building_from_the_frame_equals_halving_the_grey_image() {

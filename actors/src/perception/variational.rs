@@ -37,7 +37,7 @@
 
 use super::error::PerceptionError;
 use super::params::VariationalParams;
-use super::pyramid::Plane;
+use super::plane::{bilinear, Plane};
 
 /// A field split by colour: `[red, black]`, each `(h + 2)` padded rows of `half + 2`.
 type Split = [Vec<f32>; 2];
@@ -593,7 +593,7 @@ fn warp(
                 x.max(0.0).min((w - 1) as f32),
                 y.max(0.0).min((h - 1) as f32),
             );
-            *o = super::dis::bilinear(i1, x, y);
+            *o = bilinear(i1, x, y);
         }
         return;
     }
@@ -679,7 +679,6 @@ fn derivative_y(src: &[f32], w: usize, h: usize, out: &mut [f32]) {
 
 #[cfg(test)]
 mod tests {
-    use super::super::dis::bilinear;
     use super::*;
 
     /// A smooth texture (wavelengths 14–60 px), grey levels around 128.
