@@ -20,6 +20,7 @@
 use super::params::DisParams;
 use super::plane::{axis, bilinear, Plane};
 use super::pyramid::Pyramid;
+use super::simd;
 use super::variational::VariationalRefinement;
 
 /// Per-patch template statistics: Σgx, Σgy and the inverse of the (mean-normalised) Hessian.
@@ -106,20 +107,10 @@ impl DisFlow {
     /// `finest_scale..levels`, both pyramids [`DisFlow::levels_for`] levels of the same size.
     /// (The AVX2 copy when the CPU has it: the same results, see [`super::simd`].)
     pub fn compute(&mut self, cur: &Pyramid, prev: &Pyramid) {
-        #[cfg(target_arch = "x86_64")]
-        if super::simd::avx2() {
-            // SAFETY: the CPU supports AVX2 (checked at run time just above).
-            unsafe { self.compute_avx2(cur, prev) };
-            return;
-        }
-        self.compute_impl(cur, prev);
-    }
-
-    /// [`DisFlow::compute`] compiled with AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn compute_avx2(&mut self, cur: &Pyramid, prev: &Pyramid) {
-        self.compute_impl(cur, prev);
+        simd::dispatch(
+            #[inline(always)]
+            || self.compute_impl(cur, prev),
+        );
     }
 
     #[inline(always)]
@@ -647,7 +638,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_and_baseline_agree_bit_for_bit() {
-        if !crate::perception::simd::avx2() {
+        if !simd::avx2() {
             return;
         }
         let (w, h) = (200u32, 150u32);
@@ -681,7 +672,12 @@ mod tests {
             let mut fast = base.clone();
             base.compute_impl(&b, &a);
             // SAFETY: AVX2 is present (checked above).
-            unsafe { fast.compute_avx2(&b, &a) };
+            unsafe {
+                simd::with_avx2(
+                    #[inline(always)]
+                    || fast.compute_impl(&b, &a),
+                )
+            };
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert!(base.dx().iter().any(|&v| v.abs() > 1.0));
             assert_eq!(bits(base.dx()), bits(fast.dx()));

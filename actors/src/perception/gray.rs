@@ -5,6 +5,7 @@
 
 use super::error::PerceptionError;
 use super::plane::Plane;
+use super::simd;
 use sim::image::Encoding;
 
 /// Parses a ROS/LCM encoding string: `rgb8` or `bgr8`.
@@ -63,27 +64,10 @@ pub fn to_gray_box(
     out: &mut Plane,
     acc: &mut Vec<u16>,
 ) -> Result<(), PerceptionError> {
-    #[cfg(target_arch = "x86_64")]
-    if super::simd::avx2() {
-        // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        return unsafe { to_gray_box_avx2(data, width, height, encoding, shift, out, acc) };
-    }
-    to_gray_box_impl(data, width, height, encoding, shift, out, acc)
-}
-
-/// [`to_gray_box`] compiled with AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn to_gray_box_avx2(
-    data: &[u8],
-    width: u32,
-    height: u32,
-    encoding: Encoding,
-    shift: usize,
-    out: &mut Plane,
-    acc: &mut Vec<u16>,
-) -> Result<(), PerceptionError> {
-    to_gray_box_impl(data, width, height, encoding, shift, out, acc)
+    simd::dispatch(
+        #[inline(always)]
+        || to_gray_box_impl(data, width, height, encoding, shift, out, acc),
+    )
 }
 
 #[inline(always)]
@@ -193,7 +177,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_and_baseline_agree_bit_for_bit() {
-        if !crate::perception::simd::avx2() {
+        if !simd::avx2() {
             return;
         }
         let data: Vec<u8> = (0..67 * 41 * 3)
@@ -203,8 +187,13 @@ mod tests {
         for shift in 0..4 {
             to_gray_box_impl(&data, 67, 41, Encoding::Rgb8, shift, &mut a, &mut acc).unwrap();
             // SAFETY: AVX2 is present (checked above).
-            unsafe { to_gray_box_avx2(&data, 67, 41, Encoding::Rgb8, shift, &mut b, &mut acc) }
-                .unwrap();
+            unsafe {
+                simd::with_avx2(
+                    #[inline(always)]
+                    || to_gray_box_impl(&data, 67, 41, Encoding::Rgb8, shift, &mut b, &mut acc),
+                )
+            }
+            .unwrap();
             assert_eq!(a, b);
         }
     }

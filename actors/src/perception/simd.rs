@@ -4,6 +4,9 @@
 //! compiler vectorises the same loops eight lanes wide. Both copies do the same IEEE-754
 //! operations in the same order per element (Rust never fuses a multiply and an add, and no
 //! reduction is reordered), so the results are bit for bit the same; the tests check it.
+//!
+//! [`dispatch`] is the one place that picks a copy: once per call of an entry point, never in
+//! its loops.
 
 /// Whether this CPU runs the AVX2 copies (x86-64 with AVX2; detected once, then cached).
 #[inline]
@@ -16,4 +19,25 @@ pub fn avx2() -> bool {
     {
         false
     }
+}
+
+/// Runs `body` in its AVX2 copy ([`with_avx2`]) when the CPU has it, else in the baseline one.
+/// `body` must be an `#[inline(always)]` closure calling `#[inline(always)]` code, so that the
+/// whole of it is compiled into both copies.
+#[inline(always)]
+pub(crate) fn dispatch<R>(body: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: the CPU supports AVX2 (checked at run time just above).
+        return unsafe { with_avx2(body) };
+    }
+    body()
+}
+
+/// Runs `body` compiled with AVX2 (inlined here, as [`dispatch`] requires). Calling it needs
+/// `unsafe`: the CPU must support AVX2 ([`avx2`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(crate) fn with_avx2<R>(body: impl FnOnce() -> R) -> R {
+    body()
 }

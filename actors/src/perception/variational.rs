@@ -38,6 +38,7 @@
 use super::error::PerceptionError;
 use super::params::VariationalParams;
 use super::plane::{bilinear, Plane};
+use super::simd;
 
 /// A field split by colour: `[red, black]`, each `(h + 2)` padded rows of `half + 2`.
 type Split = [Vec<f32>; 2];
@@ -118,27 +119,10 @@ impl VariationalRefinement {
         u: &mut Plane,
         v: &mut Plane,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if super::simd::avx2() {
-            // SAFETY: the CPU supports AVX2 (checked at run time just above).
-            unsafe { self.refine_avx2(params, i0, i1, u, v) };
-            return;
-        }
-        self.refine_impl(params, i0, i1, u, v);
-    }
-
-    /// [`VariationalRefinement::refine_unchecked`] compiled with AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn refine_avx2(
-        &mut self,
-        params: &VariationalParams,
-        i0: &Plane,
-        i1: &Plane,
-        u: &mut Plane,
-        v: &mut Plane,
-    ) {
-        self.refine_impl(params, i0, i1, u, v);
+        simd::dispatch(
+            #[inline(always)]
+            || self.refine_impl(params, i0, i1, u, v),
+        );
     }
 
     #[inline(always)]
@@ -806,7 +790,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_and_baseline_agree_bit_for_bit() {
-        if !crate::perception::simd::avx2() {
+        if !simd::avx2() {
             return;
         }
         for (w, h) in [(96, 72), (37, 21)] {
@@ -817,7 +801,12 @@ mod tests {
             let (mut ua, mut va, mut ub, mut vb) = (u0.clone(), v0.clone(), u0.clone(), v0.clone());
             VariationalRefinement::default().refine_impl(&p, &i0, &i1, &mut ua, &mut va);
             // SAFETY: AVX2 is present (checked above).
-            unsafe { VariationalRefinement::default().refine_avx2(&p, &i0, &i1, &mut ub, &mut vb) };
+            unsafe {
+                simd::with_avx2(
+                    #[inline(always)]
+                    || VariationalRefinement::default().refine_impl(&p, &i0, &i1, &mut ub, &mut vb),
+                )
+            };
             let bits = |p: &Plane| p.data.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_ne!(bits(&ua), bits(&u0));
             assert_eq!((bits(&ua), bits(&va)), (bits(&ub), bits(&vb)), "{w}x{h}");
