@@ -81,7 +81,13 @@ fn epe(
     (e / n, [m[0] / n, m[1] / n])
 }
 
+/// The flow of `prev` -> `cur` on every pixel (these tests measure the flow engine everywhere,
+/// not only where the image changed: `flow_margin` off).
 fn run(params: PerceptionParams, prev: &[u8], cur: &[u8]) -> Perception {
+    let params = PerceptionParams {
+        flow_margin: None,
+        ..params
+    };
     let mut p = Perception::new(params).unwrap();
     assert!(p.push(prev, W as u32, H as u32, "rgb8").unwrap().is_none());
     assert!(p.push(cur, W as u32, H as u32, "rgb8").unwrap().is_some());

@@ -132,3 +132,54 @@ fn bgr8_and_rgb8_give_the_same_features() {
     }
     assert!(detected > 0);
 }
+
+/// Flow only around the changed cells (the default, `flow_margin`) against flow on the whole
+/// frame: the features are those of the whole frame's flow, up to what the rectangle's far
+/// edges change in the search (measured: 0.04–0.15 px on the largest blob's centroid, 0.1–0.4 %
+/// of its area, median over a wave).
+#[test]
+fn flow_around_the_change_gives_the_whole_frames_features() {
+    for (kind, seed) in [(SceneKind::Mirror, 5), (SceneKind::Human, 6)] {
+        let mut sim = Sim::new(SceneConfig::new(kind, seed)).unwrap();
+        let around = PerceptionParams::default();
+        assert!(around.flow_margin.is_some());
+        let whole = PerceptionParams {
+            flow_margin: None,
+            ..around
+        };
+        let (mut a, mut b) = (
+            Perception::new(around).unwrap(),
+            Perception::new(whole).unwrap(),
+        );
+        let (mut shifts, mut areas, mut both, mut either) = (Vec::new(), Vec::new(), 0, 0);
+        for _ in 0..90 {
+            let img = sim.next_wave_frame();
+            let (w, h, enc) = (img.width, img.height, img.encoding.name());
+            let fa = a.push(&img.data, w, h, enc).unwrap().cloned();
+            let fb = b.push(&img.data, w, h, enc).unwrap().cloned();
+            let (Some(fa), Some(fb)) = (fa, fb) else {
+                continue;
+            };
+            match (fa.largest(), fb.largest()) {
+                (Some(x), Some(y)) => {
+                    both += 1;
+                    let d = (x.centroid[0] - y.centroid[0]) * W as f64;
+                    let e = (x.centroid[1] - y.centroid[1]) * H as f64;
+                    shifts.push(d.hypot(e));
+                    areas.push((x.area - y.area).abs() / y.area);
+                }
+                (None, None) => {}
+                _ => either += 1,
+            }
+        }
+        let (shift, area) = (median(&mut shifts), median(&mut areas));
+        println!(
+            "{kind:?} seed {seed}: a blob in both {both} frames, in one only {either}; centroid \
+             shift median {shift:.2} px, area change median {:.1} %",
+            100.0 * area
+        );
+        assert!(both >= 30, "{both}");
+        assert!(either * 10 <= both, "{either} of {both}");
+        assert!(shift < 0.5 && area < 0.02, "shift {shift}, area {area}");
+    }
+}

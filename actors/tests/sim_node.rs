@@ -264,6 +264,11 @@ fn camera_latency_delays_each_frame_and_changes_no_byte() {
         // The same bytes: the header too, so a late frame keeps the time it was taken.
         assert_eq!((&a.1, &a.2), (&b.1, &b.2), "message {k}");
         // Frame n goes out when frame n+2 is taken: 2/30 s later, 3 or 4 joint states (50 Hz).
-        assert!((3..=4).contains(&(b.0 - a.0)), "message {k}: {} -> {}", a.0, b.0);
+        assert!(
+            (3..=4).contains(&(b.0 - a.0)),
+            "message {k}: {} -> {}",
+            a.0,
+            b.0
+        );
     }
 }

@@ -39,7 +39,7 @@ pub mod truth;
 pub mod world;
 
 pub use config::{SceneConfig, SceneKind};
+pub use imager::{Exposure, Imager};
 /// TIAGo's URDF chains live with the other TIAGo facts, in the `tiago` crate.
 pub use tiago::kinematics;
-pub use imager::{Exposure, Imager};
 pub use world::{Sim, World};

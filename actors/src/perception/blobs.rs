@@ -96,6 +96,13 @@ fn union(parent: &mut [u32], a: u32, b: u32) -> u32 {
     lo
 }
 
+/// A rectangle of pixels: columns `cols`, rows `rows`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Window {
+    pub cols: std::ops::Range<usize>,
+    pub rows: std::ops::Range<usize>,
+}
+
 impl Components {
     /// Labels `mask` (`width` x `height`, row-major), keeps the components of at least
     /// `min_pixels`, sorted largest first (ties: top-left first). `dx`/`dy` give the flow
@@ -111,16 +118,36 @@ impl Components {
         eight: bool,
         min_pixels: usize,
     ) -> &[Blob] {
+        let whole = Window {
+            cols: 0..width,
+            rows: 0..height,
+        };
+        self.label_within(mask, dx, dy, width, whole, eight, min_pixels)
+    }
+
+    /// [`Components::label`] of a mask that is false outside `window`: the same blobs,
+    /// found by reading the window only.
+    #[allow(clippy::too_many_arguments)]
+    pub fn label_within(
+        &mut self,
+        mask: &[bool],
+        dx: &[f32],
+        dy: &[f32],
+        width: usize,
+        window: Window,
+        eight: bool,
+        min_pixels: usize,
+    ) -> &[Blob] {
         self.prev_row.clear();
         self.prev_row.resize(width, NONE);
         self.row.clear();
         self.row.resize(width, NONE);
         self.parent.clear();
         self.acc.clear();
-        for y in 0..height {
+        for y in window.rows {
             let m = &mask[y * width..][..width];
             let (u, v) = (&dx[y * width..][..width], &dy[y * width..][..width]);
-            for x in 0..width {
+            for x in window.cols.clone() {
                 if !m[x] {
                     self.row[x] = NONE;
                     continue;

@@ -107,16 +107,23 @@ impl DisFlow {
     /// `finest_scale..levels`, both pyramids [`DisFlow::levels_for`] levels of the same size.
     /// (The AVX2 copy when the CPU has it: the same results, see [`super::simd`].)
     pub fn compute(&mut self, cur: &Pyramid, prev: &Pyramid) {
+        let (_, coarsest) = self.levels_for(cur.width, cur.height);
+        self.compute_from(cur, prev, coarsest);
+    }
+
+    /// [`DisFlow::compute`] starting at level `coarsest` whatever the pyramids' size (a part
+    /// of a frame is searched from the level the whole frame would start at; each of its
+    /// levels must be at least a patch wide).
+    pub fn compute_from(&mut self, cur: &Pyramid, prev: &Pyramid, coarsest: usize) {
         simd::dispatch(
             #[inline(always)]
-            || self.compute_impl(cur, prev),
+            || self.compute_impl(cur, prev, coarsest),
         );
     }
 
     #[inline(always)]
-    fn compute_impl(&mut self, cur: &Pyramid, prev: &Pyramid) {
+    fn compute_impl(&mut self, cur: &Pyramid, prev: &Pyramid, coarsest: usize) {
         let (w0, h0) = (cur.width, cur.height);
-        let (_, coarsest) = self.levels_for(w0, h0);
         let finest = self.params.finest_scale;
         self.level_ux.resize_with(coarsest + 1, Plane::default);
         self.level_uy.resize_with(coarsest + 1, Plane::default);
@@ -664,18 +671,18 @@ mod tests {
             },
         ] {
             let mut base = DisFlow::new(params);
-            let (levels, _) = base.levels_for(w as usize, h as usize);
+            let (levels, coarsest) = base.levels_for(w as usize, h as usize);
             a.build_from_frame(&frame(0.0), w, h, enc, levels, params.finest_scale)
                 .unwrap();
             b.build_from_frame(&frame(2.3), w, h, enc, levels, params.finest_scale)
                 .unwrap();
             let mut fast = base.clone();
-            base.compute_impl(&b, &a);
+            base.compute_impl(&b, &a, coarsest);
             // SAFETY: AVX2 is present (checked above).
             unsafe {
                 simd::with_avx2(
                     #[inline(always)]
-                    || fast.compute_impl(&b, &a),
+                    || fast.compute_impl(&b, &a, coarsest),
                 )
             };
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();

@@ -11,6 +11,7 @@ pub mod histogram;
 pub mod params;
 pub mod plane;
 pub mod pyramid;
+pub mod region;
 pub mod simd;
 pub mod stream;
 pub mod variational;

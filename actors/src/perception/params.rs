@@ -277,6 +277,10 @@ pub struct PerceptionParams {
     /// than this between the frames (0–255 scale). Vetoes the flow DIS finds on repeating
     /// textures where nothing moves. Default 2.0; 0 turns the gate off.
     pub change_threshold: f32,
+    /// Flow only around what changed ([`super::region`]): on the rectangle holding every
+    /// changed cell grown by this many cells of the flow's finest level on each side (with
+    /// the change gate on). `None`: on the whole frame, every frame. Default 8 (32 px).
+    pub flow_margin: Option<usize>,
 }
 
 impl Default for PerceptionParams {
@@ -289,6 +293,7 @@ impl Default for PerceptionParams {
             min_blob_pixels: 100,
             eight_connected: true,
             change_threshold: 2.0,
+            flow_margin: Some(8),
         }
     }
 }

@@ -18,6 +18,14 @@ impl Plane {
         self.data.resize(width * height, 0.0);
     }
 
+    /// Copies the `width` x `height` rectangle of `src` at (x0, y0) (which must lie inside it).
+    pub fn crop_from(&mut self, src: &Plane, x0: usize, y0: usize, width: usize, height: usize) {
+        self.resize(width, height);
+        for (y, row) in self.data.chunks_exact_mut(width.max(1)).enumerate() {
+            row.copy_from_slice(&src.data[(y0 + y) * src.width + x0..][..width]);
+        }
+    }
+
     /// The value at integer (x, y), clamped to the border.
     #[inline]
     pub fn at_clamped(&self, x: isize, y: isize) -> f32 {

@@ -5,6 +5,7 @@
 use super::error::PerceptionError;
 use super::gray::to_gray_box;
 use super::plane::Plane;
+use super::region::Region;
 use sim::image::Encoding;
 
 /// A pyramid of `levels.len()` levels of a `width` x `height` frame; `gx`/`gy` hold gradients
@@ -60,6 +61,36 @@ impl Pyramid {
         }
         self.finish(count, first + 1, first, true);
         Ok(())
+    }
+
+    /// Writes into `out` the part of this pyramid under `region` (cells of level `first`),
+    /// levels `first..` with their gradients: what [`Pyramid::build_from_frame`] would give
+    /// for the cut-out frame, except that the gradients at its edges see across them. The
+    /// region's edges must lie on cells of every level (aligned to the coarsest).
+    pub fn crop_into(&self, region: &Region, first: usize, out: &mut Pyramid) {
+        let count = self.levels.len();
+        out.width = (region.x1 << first).min(self.width) - (region.x0 << first);
+        out.height = (region.y1 << first).min(self.height) - (region.y0 << first);
+        for planes in [&mut out.levels, &mut out.gx, &mut out.gy] {
+            planes.resize_with(count, Plane::default);
+        }
+        for l in first..count {
+            let r = region.coarser(l - first);
+            let src = &self.levels[l];
+            let (x1, y1) = (r.x1.min(src.width), r.y1.min(src.height));
+            let (w, h) = (x1.saturating_sub(r.x0), y1.saturating_sub(r.y0));
+            let (x0, y0) = (r.x0.min(x1), r.y0.min(y1));
+            out.levels[l].crop_from(src, x0, y0, w, h);
+            if self.gx[l].width == src.width {
+                out.gx[l].crop_from(&self.gx[l], x0, y0, w, h);
+                out.gy[l].crop_from(&self.gy[l], x0, y0, w, h);
+            }
+        }
+        for l in 0..first {
+            for planes in [&mut out.levels, &mut out.gx, &mut out.gy] {
+                planes[l].resize(0, 0);
+            }
+        }
     }
 
     /// Halves into levels `from..count`, then the gradients of `grad_from..count`.

@@ -1,7 +1,8 @@
-//! The perception pipeline over a stream of frames: grayscale, pyramid, DIS flow against the
-//! previous frame, moving-pixel mask (|flow| > threshold), connected components, features.
+//! The perception pipeline over a stream of frames: grayscale, pyramid, the cells that
+//! changed, DIS flow against the previous frame around them ([`super::region`]), moving-pixel
+//! mask (|flow| > threshold where the image changed), connected components, features.
 
-use super::blobs::Components;
+use super::blobs::{Components, Window};
 use super::change::changed_cells;
 use super::dis::DisFlow;
 use super::error::PerceptionError;
@@ -10,6 +11,18 @@ use super::gray::{check_frame, parse_encoding};
 use super::histogram::direction_histogram;
 use super::params::PerceptionParams;
 use super::pyramid::Pyramid;
+use super::region::{flow_region, Growth, Region};
+
+/// Where the last flow was computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum FlowAt {
+    /// On the whole frame: the flow is the engine's output.
+    Frame,
+    /// On a rectangle (cells of the finest level); zero elsewhere.
+    Region(Region),
+    /// Nowhere: nothing changed, the flow is zero.
+    Nowhere,
+}
 
 /// Feeds frames one by one; keeps the previous frame's pyramid and every buffer.
 #[derive(Debug, Clone)]
@@ -19,6 +32,13 @@ pub struct Perception {
     cur: Pyramid,
     prev: Pyramid,
     have_prev: bool,
+    /// The pyramids cut to the flow's rectangle.
+    cur_part: Pyramid,
+    prev_part: Pyramid,
+    flow_at: FlowAt,
+    /// The flow of the whole frame when it was computed on a part (zero outside it).
+    dx: Vec<f32>,
+    dy: Vec<f32>,
     mask: Vec<bool>,
     /// Cells of the finest flow level whose brightness changed ([`super::change`]).
     changed: Vec<bool>,
@@ -36,6 +56,11 @@ impl Perception {
             cur: Pyramid::default(),
             prev: Pyramid::default(),
             have_prev: false,
+            cur_part: Pyramid::default(),
+            prev_part: Pyramid::default(),
+            flow_at: FlowAt::Frame,
+            dx: Vec::new(),
+            dy: Vec::new(),
             mask: Vec::new(),
             changed: Vec::new(),
             components: Components::default(),
@@ -84,7 +109,7 @@ impl Perception {
             self.params.dis.finest_scale,
         )?;
         let out = if self.have_prev {
-            self.dis.compute(&self.cur, &self.prev);
+            self.flow();
             self.segment();
             true
         } else {
@@ -95,14 +120,109 @@ impl Perception {
         Ok(out.then_some(&self.features))
     }
 
-    /// The last flow's x components (current − previous position, px), row-major.
+    /// The last flow's x components (current − previous position, px), row-major; zero
+    /// where it was not computed (outside the changed region, [`super::region`]).
     pub fn flow_dx(&self) -> &[f32] {
-        self.dis.dx()
+        self.flow_xy().0
     }
 
     /// The last flow's y components.
     pub fn flow_dy(&self) -> &[f32] {
-        self.dis.dy()
+        self.flow_xy().1
+    }
+
+    fn flow_xy(&self) -> (&[f32], &[f32]) {
+        flow_xy(self.flow_at, &self.dis, &self.dx, &self.dy)
+    }
+
+    /// The level whose cells the change gate and the flow's rectangle are counted in.
+    fn cell_level(&self) -> usize {
+        self.params
+            .dis
+            .finest_scale
+            .min(self.cur.levels.len().saturating_sub(1))
+    }
+
+    /// The changed cells, then the flow on the whole frame, around them or nowhere.
+    fn flow(&mut self) {
+        let p = &self.params;
+        let level = self.cell_level();
+        if p.change_threshold > 0.0 {
+            let (cur, prev) = (&self.cur.levels[level], &self.prev.levels[level]);
+            changed_cells(cur, prev, p.change_threshold, &mut self.changed);
+        }
+        let (_, coarsest) = self.dis.levels_for(self.cur.width, self.cur.height);
+        let plane = &self.cur.levels[level];
+        let at = match p.flow_margin.filter(|_| p.change_threshold > 0.0) {
+            None => FlowAt::Frame,
+            Some(margin) => {
+                let up = coarsest.saturating_sub(level);
+                // On the coarsest level's cells and on the patch grid of every level, so the
+                // rectangle's patches are the frame's, up to the rectangle's far edges.
+                let growth = Growth {
+                    margin,
+                    align: p.dis.patch_stride << up,
+                    min_side: p.dis.patch_size << up,
+                };
+                match flow_region(&self.changed, plane.width, plane.height, growth) {
+                    None => FlowAt::Nowhere,
+                    Some(r) if (r.width(), r.height()) == (plane.width, plane.height) => {
+                        FlowAt::Frame
+                    }
+                    Some(r) => FlowAt::Region(r),
+                }
+            }
+        };
+        let (w, h) = (self.cur.width, self.cur.height);
+        if at != FlowAt::Frame {
+            // Zero what the last flow set, once the buffers are the frame's size.
+            match self.flow_at {
+                FlowAt::Region(r) if self.dx.len() == w * h => {
+                    self.paste(&r, level, None);
+                }
+                FlowAt::Nowhere if self.dx.len() == w * h => {}
+                _ => {
+                    self.dx.clear();
+                    self.dx.resize(w * h, 0.0);
+                    self.dy.clear();
+                    self.dy.resize(w * h, 0.0);
+                }
+            }
+        }
+        match at {
+            FlowAt::Frame => self.dis.compute(&self.cur, &self.prev),
+            FlowAt::Region(r) => {
+                self.cur.crop_into(&r, level, &mut self.cur_part);
+                self.prev.crop_into(&r, level, &mut self.prev_part);
+                self.dis
+                    .compute_from(&self.cur_part, &self.prev_part, coarsest);
+                self.paste(&r, level, Some(()));
+            }
+            FlowAt::Nowhere => {}
+        }
+        self.flow_at = at;
+    }
+
+    /// Writes the engine's flow of region `r` into the frame's flow (`Some`), or zeros there
+    /// (`None`).
+    fn paste(&mut self, r: &Region, level: usize, flow: Option<()>) {
+        let w = self.cur.width;
+        let (x0, y0) = (r.x0 << level, r.y0 << level);
+        let (rw, rh) = (self.cur_part.width, self.cur_part.height);
+        for y in 0..rh {
+            let at = (y0 + y) * w + x0;
+            let (dx, dy) = (&mut self.dx[at..][..rw], &mut self.dy[at..][..rw]);
+            match flow {
+                Some(()) => {
+                    dx.copy_from_slice(&self.dis.dx()[y * rw..][..rw]);
+                    dy.copy_from_slice(&self.dis.dy()[y * rw..][..rw]);
+                }
+                None => {
+                    dx.fill(0.0);
+                    dy.fill(0.0);
+                }
+            }
+        }
     }
 
     /// The last moving-pixel mask.
@@ -118,34 +238,56 @@ impl Perception {
     /// Mask, components and features of the flow just computed.
     fn segment(&mut self) {
         let p = &self.params;
-        let (w, h) = (self.dis.width(), self.dis.height());
-        let (dx, dy) = (self.dis.dx(), self.dis.dy());
+        let (w, h) = (self.cur.width, self.cur.height);
+        let level = self.cell_level();
+        // Outside the flow's rectangle nothing moves: only the rectangle is read.
+        let window = match self.flow_at {
+            FlowAt::Frame => Window {
+                cols: 0..w,
+                rows: 0..h,
+            },
+            FlowAt::Region(r) => Window {
+                cols: (r.x0 << level)..(r.x1 << level).min(w),
+                rows: (r.y0 << level)..(r.y1 << level).min(h),
+            },
+            FlowAt::Nowhere => Window {
+                cols: 0..0,
+                rows: 0..0,
+            },
+        };
+        let (dx, dy) = flow_xy(self.flow_at, &self.dis, &self.dx, &self.dy);
         let t2 = p.moving_threshold * p.moving_threshold;
         self.mask.clear();
-        self.mask
-            .extend(dx.iter().zip(dy).map(|(u, v)| u * u + v * v > t2));
-        if p.change_threshold > 0.0 {
-            let level = p
-                .dis
-                .finest_scale
-                .min(self.cur.levels.len().saturating_sub(1));
-            let (cur, prev) = (&self.cur.levels[level], &self.prev.levels[level]);
-            changed_cells(cur, prev, p.change_threshold, &mut self.changed);
-            let (cw, ch) = (cur.width.max(1), cur.height.max(1));
-            for (y, row) in self.mask.chunks_mut(w.max(1)).enumerate() {
-                let cells = &self.changed[((y >> level).min(ch - 1) * cw)..][..cw];
-                for (x, m) in row.iter_mut().enumerate() {
-                    *m &= cells[(x >> level).min(cw - 1)];
-                }
+        self.mask.resize(w * h, false);
+        let cells = &self.cur.levels[level];
+        let (cw, ch) = (cells.width.max(1), cells.height.max(1));
+        let gate = p.change_threshold > 0.0;
+        for y in window.rows.clone() {
+            let changed: &[bool] = match gate {
+                true => &self.changed[((y >> level).min(ch - 1) * cw)..][..cw],
+                false => &[],
+            };
+            for x in window.cols.clone() {
+                let i = y * w + x;
+                let (u, v) = (dx[i], dy[i]);
+                self.mask[i] = u * u + v * v > t2 && (!gate || changed[(x >> level).min(cw - 1)]);
             }
         }
+        let mask = &self.mask;
+        let moving = || {
+            let cols = window.cols.clone();
+            window
+                .rows
+                .clone()
+                .flat_map(move |y| cols.clone().map(move |x| y * w + x))
+                .filter(|&i| mask[i])
+                .map(|i| (dx[i], dy[i]))
+        };
         let (mut n, mut su, mut sv) = (0usize, 0.0f64, 0.0f64);
-        for ((&m, &u), &v) in self.mask.iter().zip(dx).zip(dy) {
-            if m {
-                n += 1;
-                su += f64::from(u);
-                sv += f64::from(v);
-            }
+        for (u, v) in moving() {
+            n += 1;
+            su += f64::from(u);
+            sv += f64::from(v);
         }
         let f = &mut self.features;
         f.moving_fraction = n as f64 / (w * h) as f64;
@@ -154,24 +296,31 @@ impl Perception {
         } else {
             [0.0; 2]
         };
-        f.histogram = direction_histogram(
-            self.mask
-                .iter()
-                .zip(dx.iter().zip(dy))
-                .filter(|(m, _)| **m)
-                .map(|(_, (&u, &v))| (u, v)),
-        );
-        let blobs = self.components.label(
-            &self.mask,
+        f.histogram = direction_histogram(moving());
+        let blobs = self.components.label_within(
+            mask,
             dx,
             dy,
             w,
-            h,
+            window,
             p.eight_connected,
             p.min_blob_pixels,
         );
         f.blobs.clear();
         f.blobs
             .extend(blobs.iter().map(|b| BlobFeature::from_blob(b, w, h)));
+    }
+}
+
+/// The frame's flow: the engine's (computed on the whole frame) or the pasted one.
+fn flow_xy<'a>(
+    at: FlowAt,
+    dis: &'a DisFlow,
+    dx: &'a [f32],
+    dy: &'a [f32],
+) -> (&'a [f32], &'a [f32]) {
+    match at {
+        FlowAt::Frame => (dis.dx(), dis.dy()),
+        FlowAt::Region(_) | FlowAt::Nowhere => (dx, dy),
     }
 }

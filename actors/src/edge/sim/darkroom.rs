@@ -143,7 +143,11 @@ mod tests {
             };
             let got = darkroom.take().unwrap();
             assert_eq!(got.frame, frame as u64);
-            let want = reference.image().to_lcm(seq_header.clone()).encode().unwrap();
+            let want = reference
+                .image()
+                .to_lcm(seq_header.clone())
+                .encode()
+                .unwrap();
             assert!(got.image.as_deref() == Some(&want[..]), "frame {frame}");
             let truth = reference.truth().to_lcm(seq_header).encode().unwrap();
             assert_eq!(got.truth, truth);
