@@ -68,9 +68,16 @@ impl Post {
             if noisy {
                 let start = rng.below(TABLE);
                 let noise = &self.table[start..start + stride];
-                for (p, n) in row.iter_mut().zip(noise) {
-                    let v = ((i32::from(*p) * gain) >> 8) + i32::from(*n);
-                    *p = v.clamp(0, 255) as u8;
+                if gain == 256 {
+                    // No flicker: the same sums in 16 bits, which the compiler vectorises.
+                    for (p, n) in row.iter_mut().zip(noise) {
+                        *p = (i16::from(*p) + *n).clamp(0, 255) as u8;
+                    }
+                } else {
+                    for (p, n) in row.iter_mut().zip(noise) {
+                        let v = ((i32::from(*p) * gain) >> 8) + i32::from(*n);
+                        *p = v.clamp(0, 255) as u8;
+                    }
                 }
             } else {
                 for p in row.iter_mut() {
