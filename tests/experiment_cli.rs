@@ -45,8 +45,11 @@ fn one_sweep_writes_its_table_json_and_figure() {
         );
     }
 
-    let rows: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
-    let rows = rows.as_array().unwrap();
+    let run: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    assert_eq!(run["run"]["suite"], "robustness");
+    assert_eq!(run["run"]["sweeps"], serde_json::json!(["frame-drop"]));
+    assert_eq!(run["run"]["shard"], "1/1");
+    let rows = run["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 4);
     for (row, value) in rows.iter().zip([0.0, 0.1, 0.25, 0.5]) {
         assert_eq!(row["condition"], "frame-drop");

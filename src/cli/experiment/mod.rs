@@ -7,10 +7,17 @@
 //! suite's curves). A trial that cannot run (its scene cannot be built) is recorded as an
 //! error in its row; the others go on.
 //!
+//! `--shard K/N` runs a slice of the suite (for many hosts: a Slurm job array, GNU parallel),
+//! and `selfother experiment merge FILE...` joins the slices' JSON into the table and JSON of
+//! the whole run.
+//!
 //! [`suite`]: the conditions and their seeds (the `dev` and `test` splits); [`robustness`]:
-//! the robustness sweeps; [`table`]: rows, reasons, the table.
+//! the robustness sweeps; [`table`]: rows, reasons, the table; [`shard`]: slices and the run
+//! record; [`merge`]: joining the slices.
 
+pub mod merge;
 pub mod robustness;
+pub mod shard;
 pub mod suite;
 pub mod table;
 
@@ -30,6 +37,7 @@ use lcmtypes::selfother::{Contingency, SimTruth};
 use lcmtypes::Message;
 
 use crate::report::truth::BlobTruth;
+use shard::{Plan, Run, Shard};
 use suite::{Condition, Job, Split, NAMING_TAIL_S};
 use table::{Row, SelfBlob, TrialResult};
 
@@ -53,7 +61,10 @@ impl Splits {
 }
 
 #[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Args {
+    #[command(subcommand)]
+    command: Option<Command>,
     /// `paper` (mirror 10x10, robot 100, human 100, sync 10, static 10, mirror+human 20:
     /// two agents at once, which blob is me?), `smoke` (a few of
     /// each, for CI) or `robustness` (sweeps of one scene parameter each, 10 trials per
@@ -75,7 +86,44 @@ pub struct Args {
     /// Trials run at once [default: the number of CPUs].
     #[arg(long)]
     jobs: Option<usize>,
-    /// Also write the table as JSON here: a record per condition (robustness: per sweep and
+    /// Run only shard K of N (1-based): the trials at positions K-1, K-1+N, … of the suite's
+    /// job list (every split, condition and trial in order), whatever --jobs; `selfother
+    /// experiment merge` joins the N shards' --json into the whole run's.
+    #[arg(long, value_name = "K/N", default_value = "1/1")]
+    shard: Shard,
+    #[command(flatten)]
+    outputs: Outputs,
+    #[command(flatten)]
+    algorithms: super::config::AlgorithmArgs,
+    /// A trial still undecided after this many sim seconds counts as undecided.
+    #[arg(long, default_value_t = 60.0)]
+    max_duration: f64,
+}
+
+/// `selfother experiment`'s subcommands.
+#[derive(clap::Subcommand)]
+enum Command {
+    /// Join the JSON of the shards of one run (`--shard K/N --json FILE`, all N of them, in
+    /// any order) into the whole run's table and JSON (its wall times are the shards'); files
+    /// of another run, a shard twice or one missing are refused.
+    Merge(MergeArgs),
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// The shards' JSON.
+    #[arg(value_name = "FILE", required = true)]
+    files: Vec<PathBuf>,
+    #[command(flatten)]
+    outputs: Outputs,
+}
+
+/// Where a run's (or a merge's) table goes besides standard output.
+#[derive(clap::Args)]
+struct Outputs {
+    /// Also write the table as JSON here: `run`, what was run (suite, sweeps, splits, trials,
+    /// the SHA-256 of the configuration and of the classifier, `shard` K/N and the
+    /// `job_indices` it ran), and `rows`, a record per condition (robustness: per sweep and
     /// value: `condition` is the sweep, `parameter` and `value` the value) and split, each
     /// with every trial (`results`; a trial that could not run has its `error`).
     #[arg(long, value_name = "FILE")]
@@ -86,11 +134,6 @@ pub struct Args {
     /// the swept value, every trial a point).
     #[arg(long, value_name = "DIR")]
     plots: Option<PathBuf>,
-    #[command(flatten)]
-    algorithms: super::config::AlgorithmArgs,
-    /// A trial still undecided after this many sim seconds counts as undecided.
-    #[arg(long, default_value_t = 60.0)]
-    max_duration: f64,
 }
 
 /// Runs one trial; one that cannot run (its scene cannot be built, the pipeline fails) is a
@@ -171,34 +214,36 @@ fn truth_tap(truth: Arc<Mutex<BlobTruth>>) -> bus::BytesHandler {
     })
 }
 
-/// Every trial of `conditions` on each of `splits`, `jobs_n` at a time, with a progress bar;
-/// one row per condition and split (split by split, conditions in order), and the wall time.
+/// The trials of `shard` of the suite (every trial of `conditions` on each of `splits`),
+/// `jobs_n` at a time, with a progress bar; its rows ([`rows`]) and the wall time.
+#[allow(clippy::too_many_arguments)]
 pub fn run_suite(
     conditions: &[Condition],
     splits: &[Split],
+    shard: Shard,
     config: &Config,
     contingency: &ContingencyModel,
     jobs_n: Option<usize>,
     max_duration: f64,
 ) -> anyhow::Result<(Vec<Row>, f64)> {
-    let groups: Vec<(Split, usize)> = splits
-        .iter()
-        .flat_map(|&s| (0..conditions.len()).map(move |c| (s, c)))
-        .collect();
-    let all: Vec<(usize, Job)> = splits
-        .iter()
+    let everything = suite::all_jobs(conditions, splits);
+    let total = everything.len();
+    let all: Vec<(usize, Job)> = everything
+        .into_iter()
         .enumerate()
-        .flat_map(|(si, &s)| {
-            suite::jobs(conditions, s)
-                .into_iter()
-                .map(move |j| (si * conditions.len() + j.condition, j))
-        })
+        .filter(|&(i, _)| shard.contains(i))
+        .map(|(_, job)| job)
         .collect();
     let jobs_n = jobs_n
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, all.len().max(1));
+    let of = if shard.is_whole() {
+        String::new()
+    } else {
+        format!(" (shard {shard}, of {total})")
+    };
     eprintln!(
-        "experiment: {} trials on {}, {jobs_n} at a time",
+        "experiment: {} trials{of} on {}, {jobs_n} at a time",
         all.len(),
         splits
             .iter()
@@ -236,9 +281,9 @@ pub fn run_suite(
         })
         .collect();
     drop(tx);
-    let mut results: Vec<Vec<TrialResult>> = vec![Vec::new(); groups.len()];
+    let mut results: Vec<Vec<TrialResult>> = vec![Vec::new(); splits.len() * conditions.len()];
     for (group, r) in rx {
-        let c = &conditions[groups[group].1];
+        let c = &conditions[group % conditions.len()];
         let value = c
             .tweak
             .map_or(String::new(), |t| format!(" {}={}", t.parameter, t.value));
@@ -250,53 +295,112 @@ pub fn run_suite(
         let _ = w.join();
     }
     bar.finish_and_clear();
-    let rows = groups
-        .iter()
-        .zip(results)
-        .map(|(&(split, c), r)| Row::new(&conditions[c], split, r))
-        .collect();
-    Ok((rows, started.elapsed().as_secs_f64()))
+    Ok((
+        rows(conditions, splits, results),
+        started.elapsed().as_secs_f64(),
+    ))
 }
 
-/// Rows of the same condition (and swept value) next to each other (test, then dev).
-fn by_condition(mut rows: Vec<Row>, conditions: &[Condition]) -> Vec<Row> {
-    let position = |r: &Row| {
-        conditions
-            .iter()
-            .position(|c| c.name == r.condition && c.tweak.map(|t| t.value) == r.value)
-    };
+/// The rows of `results`, the trials of each group of [`suite::all_jobs`] (a condition on a
+/// split): rows of the same condition (and swept value) next to each other, test then dev.
+pub fn rows(
+    conditions: &[Condition],
+    splits: &[Split],
+    results: Vec<Vec<TrialResult>>,
+) -> Vec<Row> {
+    let mut rows: Vec<Row> = results
+        .into_iter()
+        .enumerate()
+        .map(|(g, r)| {
+            Row::new(
+                &conditions[g % conditions.len()],
+                splits[g / conditions.len()],
+                r,
+            )
+        })
+        .collect();
+    let position = |r: &Row| conditions.iter().position(|c| c.is(&r.condition, r.value));
     rows.sort_by_key(|r| position(r));
     rows
 }
 
+/// `selfother experiment`: the suite (or the shard of it) run, or `merge`'s files joined.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let robust = a.suite == "robustness";
-    if !robust && !a.sweep.is_empty() {
-        anyhow::bail!("--sweep picks sweeps of --suite robustness");
+    if let Some(Command::Merge(m)) = a.command {
+        return merge_files(m);
     }
     let (config, contingency) = a.algorithms.load()?;
-    let conditions = if robust {
-        robustness::robustness(&a.sweep, a.trials)
-    } else {
-        suite::paper(a.suite == "smoke", a.trials)
-    };
-    let (rows, wall) = run_suite(
-        &conditions,
-        &a.split.list(),
+    let splits = a.split.list();
+    let plan = Plan::new(
+        &a.suite,
+        &a.sweep,
+        &splits,
+        a.trials,
+        a.max_duration,
+        &config,
+        &contingency,
+    )?;
+    let (mut rows, wall) = run_suite(
+        &plan.conditions()?,
+        &splits,
+        a.shard,
         &config,
         &contingency,
         a.jobs,
         a.max_duration,
     )?;
-    let rows = by_condition(rows, &conditions);
-    print!("{}", table::table(&rows));
+    if !a.shard.is_whole() {
+        // A shard's table and JSON have the rows it ran trials of.
+        rows.retain(|r| r.trials > 0);
+    }
+    report(&Run::new(plan, a.shard), &rows, Some(wall), &a.outputs)
+}
+
+/// `selfother experiment merge`.
+fn merge_files(m: MergeArgs) -> anyhow::Result<()> {
+    let mut files = Vec::new();
+    for path in m.files {
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let file = merge::parse(&path, &text)?;
+        files.push((path, file));
+    }
+    let n = files.len();
+    let merged = merge::merge(files)?;
+    eprintln!(
+        "experiment merge: {n} shards of {} trials",
+        merged.run.plan.suite_trials
+    );
+    let rows = rows(&merged.conditions, &merged.run.plan.splits, merged.results);
+    report(&merged.run, &rows, None, &m.outputs)
+}
+
+/// The JSON of a run.
+#[derive(serde::Serialize)]
+struct RunJson<'a> {
+    run: &'a Run,
+    rows: &'a [Row],
+}
+
+/// Prints the table of `rows` of `run`, the trials and sim time (with the `wall` time the
+/// run took, when it ran here; the shard), the failures, and writes `outputs`.
+fn report(run: &Run, rows: &[Row], wall: Option<f64>, outputs: &Outputs) -> anyhow::Result<()> {
+    print!("{}", table::table(rows));
     let trials: usize = rows.iter().map(|r| r.trials).sum();
     let sim: f64 = rows.iter().flat_map(|r| &r.results).map(|r| r.sim_s).sum();
-    println!(
-        "{trials} trials, {sim:.0} s of sim time in {wall:.0} s wall ({:.1}x real time overall)",
-        sim / wall.max(1e-9)
-    );
-    for r in &rows {
+    let wall = wall.map_or(String::new(), |w| {
+        format!(
+            " in {w:.0} s wall ({:.1}x real time overall)",
+            sim / w.max(1e-9)
+        )
+    });
+    let shard = if run.shard.is_whole() {
+        String::new()
+    } else {
+        format!(", shard {} of {} trials", run.shard, run.plan.suite_trials)
+    };
+    println!("{trials} trials, {sim:.0} s of sim time{wall}{shard}");
+    for r in rows {
         for f in r.failures().take(5) {
             println!(
                 "  {} ({}) not {}: scene seed {} seed {}: {} ({})",
@@ -321,17 +425,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             );
         }
     }
-    if let Some(path) = &a.json {
-        let text = serde_json::to_string_pretty(&rows)?;
+    if let Some(path) = &outputs.json {
+        let text = serde_json::to_string_pretty(&RunJson { run, rows })?;
         std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
     }
-    if let Some(dir) = &a.plots {
-        let written = if robust {
-            crate::report::sweeps::write_sweeps(&rows, dir)?
+    if let Some(dir) = &outputs.plots {
+        let written = if run.plan.suite == "robustness" {
+            crate::report::sweeps::write_sweeps(rows, dir)?
         } else {
             vec![crate::report::sweeps::write_decision_times(
-                &rows,
-                a.max_duration,
+                rows,
+                run.plan.max_duration_s,
                 dir,
             )?]
         };
@@ -361,6 +465,7 @@ mod tests {
         let (rows, _) = run_suite(
             &[c],
             &[Split::Dev],
+            Shard::WHOLE,
             &Config::default(),
             &ContingencyModel::shipped().unwrap(),
             Some(1),
@@ -376,6 +481,30 @@ mod tests {
             "the tail ran: {t:?}"
         );
         assert_eq!(rows[0].by_self_blob["mine"], 1);
+    }
+
+    #[test]
+    fn a_shard_runs_the_trials_at_its_positions_only() {
+        let conditions = [
+            Condition::new("static", SceneKind::Static, 3, Verdict::Other),
+            Condition::new("robot", SceneKind::Robot, 2, Verdict::Other),
+        ];
+        let (rows, _) = run_suite(
+            &conditions,
+            &[Split::Dev],
+            Shard::new(2, 3).unwrap(),
+            &Config::default(),
+            &ContingencyModel::shipped().unwrap(),
+            Some(2),
+            0.2,
+        )
+        .unwrap();
+        // Positions 1 and 4: static's second trial, robot's second.
+        let seeds: Vec<(usize, Vec<u64>)> = rows
+            .iter()
+            .map(|r| (r.trials, r.results.iter().map(|t| t.seed).collect()))
+            .collect();
+        assert_eq!(seeds, [(1, vec![2]), (1, vec![2])]);
     }
 
     #[test]
@@ -403,6 +532,7 @@ mod tests {
         let (rows, _) = run_suite(
             &conditions,
             &[Split::Dev],
+            Shard::WHOLE,
             &Config::default(),
             &ContingencyModel::shipped().unwrap(),
             Some(1),

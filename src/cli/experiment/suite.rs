@@ -7,11 +7,11 @@
 //! tuned on). Nothing is picked.
 
 use actors::evidence::Verdict;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sim::{SceneConfig, SceneKind};
 
 /// Which seeds a suite runs on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Split {
     /// The seeds defaults may be tuned on.
@@ -73,6 +73,16 @@ impl Condition {
             tweak: None,
             names_blob: false,
         }
+    }
+
+    /// The swept parameter's value (robustness suites).
+    pub fn value(&self) -> Option<f64> {
+        self.tweak.map(|t| t.value)
+    }
+
+    /// Whether this is the condition a row names: `name` at the swept `value`.
+    pub fn is(&self, name: &str, value: Option<f64>) -> bool {
+        self.name == name && self.value() == value
     }
 
     /// The scene of a trial with `scene_seed`.
@@ -144,9 +154,36 @@ pub fn jobs(conditions: &[Condition], split: Split) -> Vec<Job> {
     out
 }
 
+/// Every trial of `conditions` on each of `splits`: the suite's canonical order (split by
+/// split, condition by condition, as [`jobs`]), each job with its group, the row it belongs to
+/// (`split index * conditions + condition`). A shard runs the jobs at its positions in this
+/// list ([`super::shard::Shard`]).
+pub fn all_jobs(conditions: &[Condition], splits: &[Split]) -> Vec<(usize, Job)> {
+    splits
+        .iter()
+        .enumerate()
+        .flat_map(|(si, &s)| {
+            jobs(conditions, s)
+                .into_iter()
+                .map(move |j| (si * conditions.len() + j.condition, j))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_split_s_jobs_follow_each_other_with_their_rows() {
+        let c = paper(true, None);
+        let one = jobs(&c, Split::Test).len();
+        let all = all_jobs(&c, &[Split::Test, Split::Dev]);
+        assert_eq!(all.len(), 2 * one);
+        assert!(all[..one].iter().all(|(g, j)| *g == j.condition));
+        assert!(all[one..].iter().all(|(g, j)| *g == c.len() + j.condition));
+        assert_eq!(all[one].1.scene_seed, Split::Dev.base() + 1);
+    }
 
     #[test]
     fn mirror_trials_spread_over_ten_placements() {

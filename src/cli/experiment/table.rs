@@ -4,14 +4,14 @@
 use std::collections::BTreeMap;
 
 use actors::evidence::{Reason, Verdict};
-use serde::{Serialize, Serializer};
+use serde::{Deserialize, Serialize, Serializer};
 
 use super::suite::Split;
 use crate::report::truth::BlobTruth;
 
 /// Which blob a trial with two agents in view held "self" at its end (its verdict and the
 /// tail after it), by the simulator's truth.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SelfBlob {
     /// My hand or its reflection.
@@ -48,9 +48,10 @@ impl SelfBlob {
 }
 
 /// A trial's result. As JSON, `verdict` and `reason` are names ("undecided" for none, "error"
-/// for a trial that did not run) and `error` says why it did not (null when it ran).
-#[derive(Debug, Clone, Serialize)]
-#[serde(into = "TrialJson")]
+/// for a trial that did not run) and `error` says why it did not (null when it ran); read
+/// back (`selfother experiment merge`) it is the same result.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(into = "TrialJson<&'static str>", try_from = "TrialJson<String>")]
 pub struct TrialResult {
     pub scene_seed: u64,
     pub seed: u64,
@@ -84,24 +85,24 @@ impl TrialResult {
     }
 }
 
-/// How a [`TrialResult`] is written.
-#[derive(Serialize)]
-struct TrialJson {
+/// How a [`TrialResult`] is written (`S`: `&'static str`) and read (`String`).
+#[derive(Serialize, Deserialize)]
+struct TrialJson<S> {
     scene_seed: u64,
     seed: u64,
-    verdict: &'static str,
-    reason: &'static str,
+    verdict: S,
+    reason: S,
     time_to_decision_s: Option<f64>,
     wall_s: f64,
     sim_s: f64,
     p_self: Option<f64>,
     samples: Option<i32>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     self_blob: Option<SelfBlob>,
     error: Option<String>,
 }
 
-impl From<TrialResult> for TrialJson {
+impl From<TrialResult> for TrialJson<&'static str> {
     fn from(t: TrialResult) -> Self {
         TrialJson {
             verdict: t.verdict_name(),
@@ -120,6 +121,50 @@ impl From<TrialResult> for TrialJson {
             self_blob: t.self_blob,
             error: t.error,
         }
+    }
+}
+
+impl TryFrom<TrialJson<String>> for TrialResult {
+    type Error = String;
+
+    fn try_from(t: TrialJson<String>) -> Result<Self, String> {
+        let verdict = match t.verdict.as_str() {
+            "undecided" | "error" => None,
+            name => Some(
+                [Verdict::SelfAgent, Verdict::Other]
+                    .into_iter()
+                    .find(|v| v.name() == name)
+                    .ok_or_else(|| format!("no verdict is called {name:?}"))?,
+            ),
+        };
+        let reason = match t.reason.as_str() {
+            "undecided" | "error" => None,
+            name => Some(
+                Reason::ALL
+                    .into_iter()
+                    .find(|r| r.name() == name)
+                    .ok_or_else(|| format!("no reason is called {name:?}"))?,
+            ),
+        };
+        if (t.verdict == "error") != t.error.is_some() {
+            return Err(format!(
+                "verdict {:?} with error {:?}: a trial that did not run has both",
+                t.verdict, t.error
+            ));
+        }
+        Ok(TrialResult {
+            scene_seed: t.scene_seed,
+            seed: t.seed,
+            verdict,
+            reason,
+            time_to_decision_s: t.time_to_decision_s,
+            wall_s: t.wall_s,
+            sim_s: t.sim_s,
+            p_self: t.p_self,
+            samples: t.samples,
+            self_blob: t.self_blob,
+            error: t.error,
+        })
     }
 }
 
@@ -438,6 +483,44 @@ pub(crate) mod tests {
             self_blob: None,
             error: None,
         }
+    }
+
+    #[test]
+    fn a_trial_read_back_is_the_trial_written() {
+        let trials = [
+            TrialResult {
+                p_self: Some(0.8526459750205304),
+                samples: Some(412),
+                ..ran(Some(Verdict::SelfAgent), Some(26.366666666666667))
+            },
+            ran(Some(Verdict::Other), Some(20.0)),
+            ran(None, None),
+            failed("no mirror placement"),
+            TrialResult {
+                self_blob: Some(SelfBlob::NotMine),
+                ..ran(Some(Verdict::SelfAgent), Some(0.1 + 0.2))
+            },
+        ];
+        for t in trials {
+            let json = serde_json::to_string(&t).unwrap();
+            let back: TrialResult = serde_json::from_str(&json).unwrap();
+            assert_eq!(serde_json::to_string(&back).unwrap(), json);
+            assert_eq!(
+                (back.verdict, back.reason, back.time_to_decision_s),
+                (t.verdict, t.reason, t.time_to_decision_s)
+            );
+        }
+        let read =
+            |text: &str| serde_json::from_str::<TrialResult>(text).map_err(|e| e.to_string());
+        let json = serde_json::to_string(&ran(None, None)).unwrap();
+        let bad_reason = json.replace("\"reason\":\"undecided\"", "\"reason\":\"luck\"");
+        assert!(read(&bad_reason)
+            .unwrap_err()
+            .contains("no reason is called \"luck\""));
+        let no_error = json.replace("\"verdict\":\"undecided\"", "\"verdict\":\"error\"");
+        assert!(read(&no_error)
+            .unwrap_err()
+            .contains("a trial that did not run has both"));
     }
 
     pub(crate) fn failed(why: &str) -> TrialResult {
