@@ -6,7 +6,9 @@
 #           terminal),
 #           ROS 1 (bookworm's ros_comm 1.15): ros-core (roscore, roslaunch), python3-rospy,
 #           python3-rostopic, python3-rosbag and the std/sensor/trajectory message packages
-#           (the stock clients the ROS bridge and the fake TIAGo are tested against)
+#           (the stock clients the ROS bridge and the fake TIAGo are tested against),
+#           slurmctld slurmd slurm-client munge (tests/experiment_shard.rs starts a single-node
+#           Slurm of its own for the experiment's job array; about 15 s to install)
 #   PyPI:   lcm==1.5.3 in target/pyenv (Python peer for the interop and event-log tests)
 # Then: formatting, clippy with every feature and with none (the default build, which needs no
 # system package), the tests that need the features off, and the whole suite with every
@@ -36,6 +38,7 @@ install_debs() {
 install_debs "" liblcm-dev liblcm-bin libglib2.0-dev libclang-dev clang pkg-config libssl-dev iproute2 tmux
 install_debs --no-install-recommends ros-core python3-rospy python3-rostopic python3-rosbag \
     python3-std-msgs python3-sensor-msgs python3-trajectory-msgs
+install_debs --no-install-recommends slurmctld slurmd slurm-client munge
 
 # A 640x480 frame over udpm needs a 4 MiB socket buffer (recv_buf_size=4194304 in the URLs);
 # the kernel caps it at net.core.rmem_max.
