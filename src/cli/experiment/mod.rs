@@ -216,7 +216,6 @@ fn truth_tap(truth: Arc<Mutex<BlobTruth>>) -> bus::BytesHandler {
 
 /// The trials of `shard` of the suite (every trial of `conditions` on each of `splits`),
 /// `jobs_n` at a time, with a progress bar; its rows ([`rows`]) and the wall time.
-#[allow(clippy::too_many_arguments)]
 pub fn run_suite(
     conditions: &[Condition],
     splits: &[Split],

@@ -102,25 +102,35 @@ struct TrialJson<S> {
     error: Option<String>,
 }
 
+/// `$to { verdict, reason, every other field of the trial `$t` }`: what [`TrialResult`] and
+/// [`TrialJson`] share, listed once.
+macro_rules! with_labels {
+    ($to:ident, $t:ident, $verdict:expr, $reason:expr) => {
+        $to {
+            verdict: $verdict,
+            reason: $reason,
+            scene_seed: $t.scene_seed,
+            seed: $t.seed,
+            time_to_decision_s: $t.time_to_decision_s,
+            wall_s: $t.wall_s,
+            sim_s: $t.sim_s,
+            p_self: $t.p_self,
+            samples: $t.samples,
+            self_blob: $t.self_blob,
+            error: $t.error,
+        }
+    };
+}
+
 impl From<TrialResult> for TrialJson<&'static str> {
     fn from(t: TrialResult) -> Self {
-        TrialJson {
-            verdict: t.verdict_name(),
-            reason: if t.error.is_some() {
-                "error"
-            } else {
-                reason_label(t.reason)
-            },
-            scene_seed: t.scene_seed,
-            seed: t.seed,
-            time_to_decision_s: t.time_to_decision_s,
-            wall_s: t.wall_s,
-            sim_s: t.sim_s,
-            p_self: t.p_self,
-            samples: t.samples,
-            self_blob: t.self_blob,
-            error: t.error,
-        }
+        let verdict = t.verdict_name();
+        let reason = if t.error.is_some() {
+            "error"
+        } else {
+            reason_label(t.reason)
+        };
+        with_labels!(TrialJson, t, verdict, reason)
     }
 }
 
@@ -152,19 +162,7 @@ impl TryFrom<TrialJson<String>> for TrialResult {
                 t.verdict, t.error
             ));
         }
-        Ok(TrialResult {
-            scene_seed: t.scene_seed,
-            seed: t.seed,
-            verdict,
-            reason,
-            time_to_decision_s: t.time_to_decision_s,
-            wall_s: t.wall_s,
-            sim_s: t.sim_s,
-            p_self: t.p_self,
-            samples: t.samples,
-            self_blob: t.self_blob,
-            error: t.error,
-        })
+        Ok(with_labels!(TrialResult, t, verdict, reason))
     }
 }
 
