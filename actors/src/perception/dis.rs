@@ -251,13 +251,20 @@ impl DisFlow {
                 let u = self.patch_u[j * nx + i];
                 // The patch's photometric errors (kept: the weights need their mean first).
                 let mut sd = 0.0;
-                ctx.rows::<N>(px, py, u, |r, warped, trow| {
-                    let d = &mut self.scratch[r * ps..][..ps];
-                    for c in 0..ps {
-                        d[c] = warped[c] - trow[c];
-                    }
-                    sd += d.iter().sum::<f32>();
-                });
+                // Inlined: in the AVX2 copy too (out of line, it was baseline code).
+                ctx.rows::<N>(
+                    px,
+                    py,
+                    u,
+                    #[inline(always)]
+                    |r, warped, trow| {
+                        let d = &mut self.scratch[r * ps..][..ps];
+                        for c in 0..ps {
+                            d[c] = warped[c] - trow[c];
+                        }
+                        sd += d.iter().sum::<f32>();
+                    },
+                );
                 let md = if p.mean_normalization { sd / n } else { 0.0 };
                 for r in 0..ps {
                     let o = (py + r) * w + px;
