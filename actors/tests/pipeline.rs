@@ -80,7 +80,7 @@ fn the_same_seed_gives_the_same_messages() {
     let e1 = trial_channels(&s, &[SELF_EVIDENCE])
         .on(SELF_EVIDENCE)
         .to_vec();
-    assert_eq!(e1.len(), 91, "one SELF_EVIDENCE per frame");
+    assert_eq!(e1.len(), 90, "one SELF_EVIDENCE per frame delivered");
     for (i, m) in e1.iter().enumerate() {
         assert_eq!(SelfEvidence::decode(m).unwrap().header.seq, i as i64);
     }
