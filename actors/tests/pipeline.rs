@@ -74,13 +74,12 @@ fn the_same_seed_gives_the_same_messages() {
     s.max_duration_s = 3.0;
     let a = trial_channels(&s, &[BELIEF]).on(BELIEF).to_vec();
     let b = trial_channels(&s, &[BELIEF]).on(BELIEF).to_vec();
-    // 91 frames taken in 3 s; the camera's latency of one frame keeps the last in the darkroom.
-    assert_eq!(a.len(), 90, "one belief per frame delivered");
+    assert_eq!(a.len(), 91, "one belief per frame");
     assert!(a == b, "beliefs differ between two runs of the same seed");
     let e1 = trial_channels(&s, &[SELF_EVIDENCE])
         .on(SELF_EVIDENCE)
         .to_vec();
-    assert_eq!(e1.len(), 90, "one SELF_EVIDENCE per frame delivered");
+    assert_eq!(e1.len(), 91, "one SELF_EVIDENCE per frame");
     for (i, m) in e1.iter().enumerate() {
         assert_eq!(SelfEvidence::decode(m).unwrap().header.seq, i as i64);
     }

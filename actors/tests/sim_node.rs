@@ -19,11 +19,11 @@ const LOCKSTEP: ClockMode = ClockMode::LockStep {
     timeout: Duration::from_secs(10),
 };
 
-/// A run of `scene` whose camera delivers each frame the tick it takes it (no latency: the
-/// counts below are per tick).
+/// A run of `scene` whose camera delivers each frame the tick it takes it (no latency, the
+/// default: the counts below are per tick).
 fn config(scene: SceneKind, clock: ClockMode, duration_s: f64, wave: bool) -> SimNodeConfig {
-    let mut scene = SceneConfig::new(scene, 3);
-    scene.camera.latency_frames = 0;
+    let scene = SceneConfig::new(scene, 3);
+    assert_eq!(scene.camera.latency_frames, 0);
     SimNodeConfig {
         duration_s: Some(duration_s),
         wave,

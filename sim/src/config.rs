@@ -225,7 +225,9 @@ pub struct CameraConfig {
     pub drop_probability: f64,
     /// Frames between taking a frame and its delivery: frame n reaches the bus when frame
     /// n + latency_frames is taken (at 30 Hz, 1 is 33 ms, what a USB camera and its driver
-    /// take), stamped with the time it was taken. At most 30.
+    /// take), stamped with the time it was taken; in lock-step the camera then draws the
+    /// next frames while the actors work (faster trials). At most 30. Default 0: 1 cost
+    /// held-out accuracy (README, "Speed").
     pub latency_frames: u32,
 }
 
@@ -237,7 +239,7 @@ impl Default for CameraConfig {
             flicker: 0.0,
             flicker_hz: 7.0,
             drop_probability: 0.0,
-            latency_frames: 1,
+            latency_frames: 0,
         }
     }
 }

@@ -21,6 +21,10 @@ pub struct Args {
     /// Trials the suite estimate assumes run at once.
     #[arg(long, default_value_t = 2)]
     jobs: u64,
+    /// The simulated camera's latency, frames (`camera.latency_frames`): with 1 or more the
+    /// camera draws the next frame while the actors work on the last (default: the scenes', 0).
+    #[arg(long, value_name = "FRAMES")]
+    camera_latency: Option<u32>,
 }
 
 /// CPU time this thread has run, s (Linux `/proc/thread-self/schedstat`, ns).
@@ -81,8 +85,14 @@ fn measure(
     scene: SceneKind,
     seed: u64,
     contingency: &ContingencyModel,
+    camera_latency: Option<u32>,
 ) -> anyhow::Result<Measured> {
-    let spec = TrialSpec::new(SceneConfig::new(scene, seed), seed, contingency.clone());
+    let mut config = SceneConfig::new(scene, seed);
+    if let Some(frames) = camera_latency {
+        config.camera.latency_frames = frames;
+    }
+    config.validate()?;
+    let spec = TrialSpec::new(config, seed, contingency.clone());
     let samples = Arc::new(Mutex::new(Vec::new()));
     let bus_cpu = Arc::new(Mutex::new(0.0));
     let tap = {
@@ -137,7 +147,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     for scene in scenes {
         let (mut walls, mut cpus) = (Vec::new(), Vec::new());
         for seed in 1..=a.trials.max(1) {
-            let m = measure(scene, seed, &contingency)?;
+            let m = measure(scene, seed, &contingency, a.camera_latency)?;
             println!(
                 "| {} seed {seed} | {} | {:.1} | {:.2} | {:.1}x | {:.0} | {:.2} | {:.1} | {} | {:.0} |",
                 m.scene,
