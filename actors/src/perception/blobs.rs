@@ -103,6 +103,15 @@ pub struct Window {
     pub rows: std::ops::Range<usize>,
 }
 
+impl Window {
+    /// Each row's index range in a row-major plane `width` wide.
+    pub fn rows_of(&self, width: usize) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        self.rows
+            .clone()
+            .map(move |y| y * width + self.cols.start..y * width + self.cols.end)
+    }
+}
+
 impl Components {
     /// Labels `mask` (`width` x `height`, row-major), keeps the components of at least
     /// `min_pixels`, sorted largest first (ties: top-left first). `dx`/`dy` give the flow

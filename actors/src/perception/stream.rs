@@ -177,8 +177,11 @@ impl Perception {
         if at != FlowAt::Frame {
             // Zero what the last flow set, once the buffers are the frame's size.
             match self.flow_at {
-                FlowAt::Region(r) if self.dx.len() == w * h => {
-                    self.paste(&r, level, None);
+                FlowAt::Region(_) if self.dx.len() == w * h => {
+                    for y in self.flow_at.window(level, w, h).rows_of(w) {
+                        self.dx[y.clone()].fill(0.0);
+                        self.dy[y].fill(0.0);
+                    }
                 }
                 FlowAt::Nowhere if self.dx.len() == w * h => {}
                 _ => {
@@ -196,33 +199,17 @@ impl Perception {
                 self.prev.crop_into(&r, level, &mut self.prev_part);
                 self.dis
                     .compute_from(&self.cur_part, &self.prev_part, coarsest);
-                self.paste(&r, level, Some(()));
+                // The engine's flow of the rectangle into the frame's (rows of the same width).
+                let (window, dis) = (at.window(level, w, h), &self.dis);
+                let rw = window.cols.len();
+                for (k, y) in window.rows_of(w).enumerate() {
+                    self.dx[y.clone()].copy_from_slice(&dis.dx()[k * rw..][..rw]);
+                    self.dy[y].copy_from_slice(&dis.dy()[k * rw..][..rw]);
+                }
             }
             FlowAt::Nowhere => {}
         }
         self.flow_at = at;
-    }
-
-    /// Writes the engine's flow of region `r` into the frame's flow (`Some`), or zeros there
-    /// (`None`).
-    fn paste(&mut self, r: &Region, level: usize, flow: Option<()>) {
-        let w = self.cur.width;
-        let (x0, y0) = (r.x0 << level, r.y0 << level);
-        let (rw, rh) = (self.cur_part.width, self.cur_part.height);
-        for y in 0..rh {
-            let at = (y0 + y) * w + x0;
-            let (dx, dy) = (&mut self.dx[at..][..rw], &mut self.dy[at..][..rw]);
-            match flow {
-                Some(()) => {
-                    dx.copy_from_slice(&self.dis.dx()[y * rw..][..rw]);
-                    dy.copy_from_slice(&self.dis.dy()[y * rw..][..rw]);
-                }
-                None => {
-                    dx.fill(0.0);
-                    dy.fill(0.0);
-                }
-            }
-        }
     }
 
     /// The last moving-pixel mask.
@@ -241,20 +228,7 @@ impl Perception {
         let (w, h) = (self.cur.width, self.cur.height);
         let level = self.cell_level();
         // Outside the flow's rectangle nothing moves: only the rectangle is read.
-        let window = match self.flow_at {
-            FlowAt::Frame => Window {
-                cols: 0..w,
-                rows: 0..h,
-            },
-            FlowAt::Region(r) => Window {
-                cols: (r.x0 << level)..(r.x1 << level).min(w),
-                rows: (r.y0 << level)..(r.y1 << level).min(h),
-            },
-            FlowAt::Nowhere => Window {
-                cols: 0..0,
-                rows: 0..0,
-            },
-        };
+        let window = self.flow_at.window(level, w, h);
         let (dx, dy) = flow_xy(self.flow_at, &self.dis, &self.dx, &self.dy);
         let t2 = p.moving_threshold * p.moving_threshold;
         self.mask.clear();
@@ -309,6 +283,26 @@ impl Perception {
         f.blobs.clear();
         f.blobs
             .extend(blobs.iter().map(|b| BlobFeature::from_blob(b, w, h)));
+    }
+}
+
+impl FlowAt {
+    /// The pixels the flow was computed on, in a `w` x `h` frame whose cells are of `level`.
+    fn window(self, level: usize, w: usize, h: usize) -> Window {
+        match self {
+            FlowAt::Frame => Window {
+                cols: 0..w,
+                rows: 0..h,
+            },
+            FlowAt::Region(r) => Window {
+                cols: (r.x0 << level)..(r.x1 << level).min(w),
+                rows: (r.y0 << level)..(r.y1 << level).min(h),
+            },
+            FlowAt::Nowhere => Window {
+                cols: 0..0,
+                rows: 0..0,
+            },
+        }
     }
 }
 
