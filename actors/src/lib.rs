@@ -1,7 +1,8 @@
 //! selfother's actors: each decodes its inputs, calls pure library code, encodes its outputs.
 //!
 //! - the algorithms, pure: [`perception`], [`contingency`], [`forward_model`], [`inference`],
-//!   [`evidence`] (with [`nn`], [`robust`], [`config`]);
+//!   [`evidence`] (with [`nn`], [`robust`], [`config`], and [`simd`], which runs their hot loops
+//!   in an AVX2 copy where the CPU has it);
 //! - [`actor`]: each algorithm as an actor on a bus; [`pipeline`]: them all, and one trial;
 //! - [`edge`]: the clock sources at the graph's edge that feed the actors and obey their
 //!   commands — the simulated TIAGo and the ROS 1 bridge to a real one.
@@ -19,3 +20,4 @@ pub mod nn;
 pub mod perception;
 pub mod pipeline;
 pub mod robust;
+pub mod simd;

@@ -4,6 +4,7 @@
 //! kernel 1, …), rows 12..16 the log standard deviations ln σ_i (one per kernel: isotropic).
 
 use crate::nn::activation::{argmax, log_sum_exp, tanh_grad_from_output};
+use crate::nn::lanes;
 use crate::nn::Dense;
 
 /// Inputs: the 7 arm joints μ.
@@ -81,10 +82,19 @@ impl Prediction {
 /// The activations of one forward pass, kept for the backward pass.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Pass {
-    pub z: [f64; INPUTS],
     pub h: [f64; HIDDEN],
     pub o: [f64; OUT_ROWS],
 }
+
+/// The activations of L samples' forward passes, side by side (`h[unit][l]`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Passes<const L: usize> {
+    pub h: [[f64; L]; HIDDEN],
+    pub o: [[f64; L]; OUT_ROWS],
+}
+
+/// The samples one call of [`Mdn::accumulate_grad_lanes`] takes in training: two AVX2 vectors.
+pub(crate) const LANES: usize = 8;
 
 impl Mdn {
     /// Standardised input z = (μ − mean) / scale.
@@ -99,12 +109,20 @@ impl Mdn {
 
     #[inline]
     pub(crate) fn pass_standardised(&self, z: &[f64; INPUTS]) -> Pass {
-        let mut h = self.hidden.forward(z);
-        for v in &mut h {
-            *v = v.tanh();
+        let p = self.passes(&z.map(|v| [v]));
+        Pass {
+            h: p.h.map(|[v]| v),
+            o: p.o.map(|[v]| v),
         }
-        let o = self.out.forward(&h);
-        Pass { z: *z, h, o }
+    }
+
+    /// The forward passes of L standardised inputs side by side.
+    #[inline(always)]
+    pub(crate) fn passes<const L: usize>(&self, z: &[[f64; L]; INPUTS]) -> Passes<L> {
+        let mut h = self.hidden.forward_lanes(z);
+        lanes::tanh_in_place(h.as_flattened_mut());
+        let o = self.out.forward_lanes(&h);
+        Passes { h, o }
     }
 
     /// The network's raw 16 outputs for μ (rows as in the module doc).
@@ -160,7 +178,8 @@ impl Mdn {
 
     /// ℒ = −ln Σ_i Π_i 𝒩(y; s̄_i, σ_i² I) for one sample (Sec. 2.3.2), by log-sum-exp.
     pub fn nll(&self, mu: &[f64; INPUTS], y: &[f64; OUTPUTS]) -> f64 {
-        nll_of(&self.outputs(mu), y).0
+        let [loss] = nll_lanes(&self.outputs(mu).map(|v| [v]), &y.map(|v| [v])).0;
+        loss
     }
 
     /// The mean NLL over a data set (NaN for an empty one).
@@ -174,25 +193,75 @@ impl Mdn {
             / n as f64
     }
 
-    /// Backward pass of one sample's NLL: adds its parameter gradients into `gh`, `go` and
-    /// returns the NLL. `z` is the standardised input.
-    #[inline]
-    pub(crate) fn accumulate_grad(
+    /// Backward pass of L samples' NLLs (standardised inputs `z`, targets `y`): adds their
+    /// parameter gradients into `gh`, `go`, sample after sample, and returns their NLLs. The
+    /// forward passes and the NLLs' gradients with respect to the outputs are computed side by
+    /// side; the backward pass into the weights one sample at a time (each is a vector
+    /// operation over a layer's inputs already).
+    #[inline(always)]
+    pub(crate) fn accumulate_grad_lanes<const L: usize>(
         &self,
-        z: &[f64; INPUTS],
-        y: &[f64; OUTPUTS],
+        z: &[[f64; INPUTS]; L],
+        y: &[[f64; OUTPUTS]; L],
+        gh: &mut Dense<INPUTS, HIDDEN>,
+        go: &mut Dense<HIDDEN, OUT_ROWS>,
+    ) -> [f64; L] {
+        let p = self.passes(&lanes::side_by_side(z));
+        let (loss, d_o) = nll_lanes(&p.o, &lanes::side_by_side(y));
+        for (l, z) in z.iter().enumerate() {
+            let (h, d_o) = (lanes::lane(&p.h, l), lanes::lane(&d_o, l));
+            Dense::accumulate_grad(&h, &d_o, go);
+            let mut da = self.out.backward_input(&d_o);
+            for (a, h) in da.iter_mut().zip(&h) {
+                *a *= tanh_grad_from_output(*h);
+            }
+            Dense::accumulate_grad(z, &da, gh);
+        }
+        loss
+    }
+
+    /// The summed NLL of the samples `batch` (indices into `z`, `y`) and its gradient added into
+    /// `gh`, `go`, [`LANES`] samples at a time, in AVX2 where the CPU has it
+    /// ([`crate::simd::dispatch`]; the same bits either way).
+    pub(crate) fn accumulate_batch(
+        &self,
+        z: &[[f64; INPUTS]],
+        y: &[[f64; OUTPUTS]],
+        batch: &[usize],
         gh: &mut Dense<INPUTS, HIDDEN>,
         go: &mut Dense<HIDDEN, OUT_ROWS>,
     ) -> f64 {
-        let p = self.pass_standardised(z);
-        let (loss, d_o) = nll_of(&p.o, y);
-        Dense::accumulate_grad(&p.h, &d_o, go);
-        let mut da = self.out.backward_input(&d_o);
-        for (a, h) in da.iter_mut().zip(&p.h) {
-            *a *= tanh_grad_from_output(*h);
+        crate::simd::dispatch(
+            #[inline(always)]
+            || self.accumulate_batch_inline(z, y, batch, gh, go),
+        )
+    }
+
+    /// [`Self::accumulate_batch`]'s body, compiled into whichever copy calls it.
+    #[inline(always)]
+    fn accumulate_batch_inline(
+        &self,
+        z: &[[f64; INPUTS]],
+        y: &[[f64; OUTPUTS]],
+        batch: &[usize],
+        gh: &mut Dense<INPUTS, HIDDEN>,
+        go: &mut Dense<HIDDEN, OUT_ROWS>,
+    ) -> f64 {
+        let mut total = 0.0;
+        let chunks = batch.chunks_exact(LANES);
+        let rest = chunks.remainder();
+        for c in chunks {
+            let zs = std::array::from_fn(|l| z[c[l]]);
+            let ys = std::array::from_fn(|l| y[c[l]]);
+            for loss in self.accumulate_grad_lanes::<LANES>(&zs, &ys, gh, go) {
+                total += loss;
+            }
         }
-        Dense::accumulate_grad(&p.z, &da, gh);
-        loss
+        for &i in rest {
+            let [loss] = self.accumulate_grad_lanes(&[z[i]], &[y[i]], gh, go);
+            total += loss;
+        }
+        total
     }
 
     /// The mean NLL over a data set and its gradient with respect to every parameter (the
@@ -205,10 +274,9 @@ impl Mdn {
         let mut gh = Dense::zeros();
         let mut go = Dense::zeros();
         let n = inputs.len().min(targets.len());
-        let mut loss = 0.0;
-        for (x, y) in inputs.iter().zip(targets) {
-            loss += self.accumulate_grad(&self.standardise(x), y, &mut gh, &mut go);
-        }
+        let z: Vec<_> = inputs[..n].iter().map(|x| self.standardise(x)).collect();
+        let all: Vec<usize> = (0..n).collect();
+        let loss = self.accumulate_batch(&z, targets, &all, &mut gh, &mut go);
         let s = 1.0 / n.max(1) as f64;
         gh.scale(s);
         go.scale(s);
@@ -227,36 +295,138 @@ pub fn mixture_of(o: &[f64; OUT_ROWS]) -> Mixture {
     }
 }
 
-/// One sample's NLL and its gradient with respect to the 16 outputs (Bishop 1994, with the
+/// L samples' NLLs and their gradients with respect to the 16 outputs (Bishop 1994, with the
 /// posterior γ_i = Π_i 𝒩_i / Σ_j Π_j 𝒩_j):
 /// ∂ℒ/∂logit_i = Π_i − γ_i, ∂ℒ/∂s̄_i = γ_i (s̄_i − y) / σ_i², ∂ℒ/∂ln σ_i = γ_i (D − |y − s̄_i|² / σ_i²).
-#[inline]
-pub(crate) fn nll_of(o: &[f64; OUT_ROWS], y: &[f64; OUTPUTS]) -> (f64, [f64; OUT_ROWS]) {
+/// Outputs, targets and results are side by side (`o[row][l]`).
+///
+/// Both softmaxes (Π from the logits, γ from ln Π_i + ln 𝒩_i) are shifted by their maximum and
+/// normalised by their sum, so each sample's 12 exponentials go in two passes of
+/// [`lanes::exp_in_place`].
+#[inline(always)]
+pub(crate) fn nll_lanes<const L: usize>(
+    o: &[[f64; L]; OUT_ROWS],
+    y: &[[f64; L]; OUTPUTS],
+) -> ([f64; L], [[f64; L]; OUT_ROWS]) {
     let d = OUTPUTS as f64;
-    let mut logit = [0.0; KERNELS];
-    logit.copy_from_slice(&o[..KERNELS]);
-    let lse_pi = log_sum_exp(&logit);
-    let mut joint = [0.0; KERNELS]; // ln Π_i + ln 𝒩_i
-    let mut r2 = [0.0; KERNELS]; // |y − s̄_i|² / σ_i²
+    let logit = |k: usize| &o[logit_row(k)];
+    let log_sigma = |k: usize| &o[log_sigma_row(k)];
+    let mut top = [f64::NEG_INFINITY; L];
     for k in 0..KERNELS {
-        let ls = o[log_sigma_row(k)];
-        let inv_var = (-2.0 * ls).exp();
-        let dx = y[0] - o[mean_row(k, 0)];
-        let dy = y[1] - o[mean_row(k, 1)];
-        r2[k] = (dx * dx + dy * dy) * inv_var;
-        joint[k] = logit[k] - lse_pi - 0.5 * d * LN_2PI - d * ls - 0.5 * r2[k];
-    }
-    let lse = log_sum_exp(&joint);
-    let mut g = [0.0; OUT_ROWS];
-    for k in 0..KERNELS {
-        let gamma = (joint[k] - lse).exp();
-        let pi = (logit[k] - lse_pi).exp();
-        g[logit_row(k)] = pi - gamma;
-        let inv_var = (-2.0 * o[log_sigma_row(k)]).exp();
-        for c in 0..OUTPUTS {
-            g[mean_row(k, c)] = gamma * (o[mean_row(k, c)] - y[c]) * inv_var;
+        for (t, v) in top.iter_mut().zip(logit(k)) {
+            *t = t.max(*v);
         }
-        g[log_sigma_row(k)] = gamma * (d - r2[k]);
     }
-    (-lse, g)
+    // Rows 0..K: e^(logit_i − max), for Π. Rows K..2K: e^(−2 ln σ_i) = 1 / σ_i².
+    let mut e = [[0.0; L]; 2 * KERNELS];
+    for k in 0..KERNELS {
+        for l in 0..L {
+            e[k][l] = logit(k)[l] - top[l];
+            e[KERNELS + k][l] = -2.0 * log_sigma(k)[l];
+        }
+    }
+    lanes::exp_in_place(e.as_flattened_mut());
+    let (e_pi, inv_var) = e.split_at(KERNELS);
+    let sum_pi: [f64; L] = std::array::from_fn(|l| e_pi.iter().map(|e| e[l]).sum());
+    let lse_pi: [f64; L] = std::array::from_fn(|l| top[l] + sum_pi[l].ln());
+    let mut joint = [[0.0; L]; KERNELS]; // ln Π_i + ln 𝒩_i
+    let mut r2 = [[0.0; L]; KERNELS]; // |y − s̄_i|² / σ_i²
+    let mut top_joint = [f64::NEG_INFINITY; L];
+    for k in 0..KERNELS {
+        for l in 0..L {
+            let dx = y[0][l] - o[mean_row(k, 0)][l];
+            let dy = y[1][l] - o[mean_row(k, 1)][l];
+            r2[k][l] = (dx * dx + dy * dy) * inv_var[k][l];
+            joint[k][l] =
+                logit(k)[l] - lse_pi[l] - 0.5 * d * LN_2PI - d * log_sigma(k)[l] - 0.5 * r2[k][l];
+            top_joint[l] = top_joint[l].max(joint[k][l]);
+        }
+    }
+    let mut e_joint = joint;
+    for row in e_joint.iter_mut() {
+        for (e, t) in row.iter_mut().zip(&top_joint) {
+            *e -= t;
+        }
+    }
+    lanes::exp_in_place(e_joint.as_flattened_mut());
+    let sum_joint: [f64; L] = std::array::from_fn(|l| e_joint.iter().map(|e| e[l]).sum());
+    let mut g = [[0.0; L]; OUT_ROWS];
+    for k in 0..KERNELS {
+        for l in 0..L {
+            let gamma = e_joint[k][l] / sum_joint[l];
+            g[logit_row(k)][l] = e_pi[k][l] / sum_pi[l] - gamma;
+            for c in 0..OUTPUTS {
+                g[mean_row(k, c)][l] = gamma * (o[mean_row(k, c)][l] - y[c][l]) * inv_var[k][l];
+            }
+            g[log_sigma_row(k)][l] = gamma * (d - r2[k][l]);
+        }
+    }
+    let loss = std::array::from_fn(|l| -(top_joint[l] + sum_joint[l].ln()));
+    (loss, g)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::Rng;
+
+    fn network_and_samples(n: usize) -> (Mdn, Vec<[f64; INPUTS]>, Vec<[f64; OUTPUTS]>) {
+        let mut rng = Rng::stream(7, "mdn-lanes-test");
+        let mut mdn = Mdn {
+            hidden: Dense::xavier(&mut rng),
+            out: Dense::xavier(&mut rng),
+            input_mean: [0.0; INPUTS],
+            input_scale: [1.0; INPUTS],
+        };
+        mdn.out.b[log_sigma_row(2)] = -3.0; // one sharp kernel: γ far from Π
+        let z = (0..n)
+            .map(|_| std::array::from_fn(|_| rng.range([-2.0, 2.0])))
+            .collect();
+        let y = (0..n)
+            .map(|_| std::array::from_fn(|_| rng.uniform()))
+            .collect();
+        (mdn, z, y)
+    }
+
+    /// Eight samples side by side give each sample's NLL and the gradient sum of eight
+    /// one-sample passes, bit for bit: lanes are a schedule, not an approximation.
+    #[test]
+    fn side_by_side_is_sample_by_sample_bit_for_bit() {
+        let (mdn, z, y) = network_and_samples(LANES);
+        let (mut gh, mut go) = (Dense::zeros(), Dense::zeros());
+        let zs: [_; LANES] = z.clone().try_into().unwrap();
+        let ys: [_; LANES] = y.clone().try_into().unwrap();
+        let losses = mdn.accumulate_grad_lanes(&zs, &ys, &mut gh, &mut go);
+        let (mut gh1, mut go1) = (Dense::zeros(), Dense::zeros());
+        for (l, loss) in losses.iter().enumerate() {
+            let [one] = mdn.accumulate_grad_lanes(&[z[l]], &[y[l]], &mut gh1, &mut go1);
+            assert_eq!(one.to_bits(), loss.to_bits());
+            assert_eq!(one, mdn.nll(&z[l], &y[l]));
+        }
+        assert_eq!((gh, go), (gh1, go1));
+        assert!(go.params().all(f64::is_finite) && go.params().any(|g| g != 0.0));
+    }
+
+    /// The AVX2 copy of a minibatch's gradient and the baseline one agree bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_and_baseline_batches_agree_bit_for_bit() {
+        if !crate::simd::avx2() {
+            return;
+        }
+        let (mdn, z, y) = network_and_samples(29);
+        let batch: Vec<usize> = (0..29).rev().collect();
+        let (mut gh, mut go) = (Dense::zeros(), Dense::zeros());
+        let total = mdn.accumulate_batch_inline(&z, &y, &batch, &mut gh, &mut go);
+        let (mut gh2, mut go2) = (Dense::zeros(), Dense::zeros());
+        // SAFETY: AVX2 is present (checked above).
+        let total2 = unsafe {
+            crate::simd::with_avx2(
+                #[inline(always)]
+                || mdn.accumulate_batch_inline(&z, &y, &batch, &mut gh2, &mut go2),
+            )
+        };
+        assert_eq!(total.to_bits(), total2.to_bits());
+        assert_eq!((gh, go), (gh2, go2));
+    }
 }

@@ -100,9 +100,7 @@ pub fn fit(
         for batch in order.chunks(config.batch_size) {
             let mut gh = Dense::zeros();
             let mut go = Dense::zeros();
-            for &i in batch {
-                total += mdn.accumulate_grad(&z[i], &targets[i], &mut gh, &mut go);
-            }
+            total += mdn.accumulate_batch(&z, targets, batch, &mut gh, &mut go);
             let s = 1.0 / batch.len() as f64;
             gh.scale(s);
             go.scale(s);

@@ -44,22 +44,35 @@ impl<const I: usize, const O: usize> Dense<I, O> {
         d
     }
 
-    /// y = W x + b.
-    #[inline]
+    /// y = W x + b for one sample ([`Self::forward_lanes`] with one lane).
+    #[inline(always)]
     pub fn forward(&self, x: &[f64; I]) -> [f64; O] {
-        let mut y = self.b;
-        for (yo, row) in y.iter_mut().zip(&self.w) {
-            let mut s = 0.0;
-            for (wi, xi) in row.iter().zip(x) {
-                s += wi * xi;
+        self.forward_lanes(&x.map(|v| [v])).map(|[v]| v)
+    }
+
+    /// y = W x + b for L samples side by side (`x[i][l]`: input i of sample l), each output's
+    /// sum Σ_i W[o][i] x[i] taken in the order of i and then added to b[o]. The L sums run in
+    /// parallel: for L of 4 or more they are vector operations, where one sample's sum is a
+    /// chain of additions each waiting for the last.
+    #[inline(always)]
+    pub fn forward_lanes<const L: usize>(&self, x: &[[f64; L]; I]) -> [[f64; L]; O] {
+        let mut y = [[0.0; L]; O];
+        for (yo, (row, b)) in y.iter_mut().zip(self.w.iter().zip(&self.b)) {
+            let mut s = [0.0; L];
+            for (w, xi) in row.iter().zip(x) {
+                for (sl, xl) in s.iter_mut().zip(xi) {
+                    *sl += w * xl;
+                }
             }
-            *yo += s;
+            for (yl, sl) in yo.iter_mut().zip(s) {
+                *yl = b + sl;
+            }
         }
         y
     }
 
     /// Backward pass for one sample: adds dL/dW = dy xᵀ and dL/db = dy into `grad`.
-    #[inline]
+    #[inline(always)]
     pub fn accumulate_grad(x: &[f64; I], dy: &[f64; O], grad: &mut Self) {
         for ((grow, gb), d) in grad.w.iter_mut().zip(grad.b.iter_mut()).zip(dy) {
             *gb += d;
@@ -70,7 +83,7 @@ impl<const I: usize, const O: usize> Dense<I, O> {
     }
 
     /// Backward pass to the input: dL/dx = Wᵀ dy.
-    #[inline]
+    #[inline(always)]
     pub fn backward_input(&self, dy: &[f64; O]) -> [f64; I] {
         let mut dx = [0.0; I];
         for (row, d) in self.w.iter().zip(dy) {

@@ -8,6 +8,7 @@ pub mod activation;
 pub mod adam;
 pub mod dense;
 pub mod init;
+pub mod lanes;
 
 /// The seeded generator (xoshiro256**) shared with the simulator: reproducible shuffles and
 /// initialisations from one seed.

@@ -12,7 +12,6 @@ pub mod params;
 pub mod plane;
 pub mod pyramid;
 pub mod region;
-pub mod simd;
 pub mod stream;
 pub mod variational;
 

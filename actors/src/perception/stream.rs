@@ -40,6 +40,8 @@ pub struct Perception {
     dx: Vec<f32>,
     dy: Vec<f32>,
     mask: Vec<bool>,
+    /// The flow at the mask's pixels, row by row.
+    moving: Vec<(f32, f32)>,
     /// Cells of the finest flow level whose brightness changed ([`super::change`]).
     changed: Vec<bool>,
     components: Components,
@@ -62,6 +64,7 @@ impl Perception {
             dx: Vec::new(),
             dy: Vec::new(),
             mask: Vec::new(),
+            moving: Vec::new(),
             changed: Vec::new(),
             components: Components::default(),
             features: Features::default(),
@@ -236,6 +239,9 @@ impl Perception {
         let cells = &self.cur.levels[level];
         let (cw, ch) = (cells.width.max(1), cells.height.max(1));
         let gate = p.change_threshold > 0.0;
+        // One pass: the mask, and the moving pixels' flow for the mean and the histogram (in
+        // row-major order, as a pass over the mask would visit them).
+        self.moving.clear();
         for y in window.rows.clone() {
             let changed: &[bool] = match gate {
                 true => &self.changed[((y >> level).min(ch - 1) * cw)..][..cw],
@@ -244,25 +250,19 @@ impl Perception {
             for x in window.cols.clone() {
                 let i = y * w + x;
                 let (u, v) = (dx[i], dy[i]);
-                self.mask[i] = u * u + v * v > t2 && (!gate || changed[(x >> level).min(cw - 1)]);
+                let moving = u * u + v * v > t2 && (!gate || changed[(x >> level).min(cw - 1)]);
+                self.mask[i] = moving;
+                if moving {
+                    self.moving.push((u, v));
+                }
             }
         }
-        let mask = &self.mask;
-        let moving = || {
-            let cols = window.cols.clone();
-            window
-                .rows
-                .clone()
-                .flat_map(move |y| cols.clone().map(move |x| y * w + x))
-                .filter(|&i| mask[i])
-                .map(|i| (dx[i], dy[i]))
-        };
-        let (mut n, mut su, mut sv) = (0usize, 0.0f64, 0.0f64);
-        for (u, v) in moving() {
-            n += 1;
-            su += f64::from(u);
-            sv += f64::from(v);
+        let (mut su, mut sv) = (0.0f64, 0.0f64);
+        for (u, v) in &self.moving {
+            su += f64::from(*u);
+            sv += f64::from(*v);
         }
+        let n = self.moving.len();
         let f = &mut self.features;
         f.moving_fraction = n as f64 / (w * h) as f64;
         f.mean_flow = if n > 0 {
@@ -270,7 +270,8 @@ impl Perception {
         } else {
             [0.0; 2]
         };
-        f.histogram = direction_histogram(moving());
+        f.histogram = direction_histogram(self.moving.iter().copied());
+        let mask = &self.mask;
         let blobs = self.components.label_within(
             mask,
             dx,

@@ -1,9 +1,10 @@
-//! Run-time choice of the AVX2 copies of perception's hot loops. Each entry point (the DIS flow,
-//! the variational refinement, the grayscale box filter) is compiled twice from the same
-//! `#[inline(always)]` body: for the baseline x86-64 (SSE2) and with AVX2 enabled, where the
-//! compiler vectorises the same loops eight lanes wide. Both copies do the same IEEE-754
-//! operations in the same order per element (Rust never fuses a multiply and an add, and no
-//! reduction is reordered), so the results are bit for bit the same; the tests check it.
+//! Run-time choice of the AVX2 copies of the hot loops. Each entry point (perception's DIS flow,
+//! variational refinement and grayscale box filter; the MDN's minibatch gradient) is compiled
+//! twice from the same `#[inline(always)]` body: for the baseline x86-64 (SSE2) and with AVX2
+//! enabled, where the compiler vectorises the same loops four or eight lanes wide. Both copies
+//! do the same IEEE-754 operations in the same order per element (Rust never fuses a multiply
+//! and an add, and no reduction is reordered), so the results are bit for bit the same; the
+//! tests check it.
 //!
 //! [`dispatch`] is the one place that picks a copy: once per call of an entry point, never in
 //! its loops.
