@@ -1,6 +1,7 @@
 //! `selfother experiment --suite robustness`, cut down to one sweep, one trial per value and a
-//! few sim seconds: the table names every value, the JSON has every row with its trials, and
-//! the sweep's figure is written.
+//! few sim seconds, with a frame of camera latency: the table names every value, the JSON has
+//! every row with its trials and the latency in its run record, and the sweep's figure is
+//! written.
 
 mod support;
 
@@ -31,6 +32,8 @@ fn one_sweep_writes_its_table_json_and_figure() {
         json.to_str().unwrap(),
         "--plots",
         plots.to_str().unwrap(),
+        "--camera-latency",
+        "1",
     ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -49,6 +52,7 @@ fn one_sweep_writes_its_table_json_and_figure() {
     assert_eq!(run["run"]["suite"], "robustness");
     assert_eq!(run["run"]["sweeps"], serde_json::json!(["frame-drop"]));
     assert_eq!(run["run"]["shard"], "1/1");
+    assert_eq!(run["run"]["camera_latency_frames"], 1);
     let rows = run["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 4);
     for (row, value) in rows.iter().zip([0.0, 0.1, 0.25, 0.5]) {
@@ -80,4 +84,15 @@ fn sweeps_belong_to_the_robustness_suite() {
     assert!(stderr.contains("--suite robustness"), "{stderr}");
     let out = selfother(&["experiment", "--suite", "robustness", "--sweep", "nope"]);
     assert!(!out.status.success());
+}
+
+#[test]
+fn camera_latency_is_at_most_30_frames() {
+    let out = selfother(&["experiment", "--suite", "smoke", "--camera-latency", "31"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("--camera-latency") && stderr.contains("0..=30"),
+        "{stderr}"
+    );
 }

@@ -169,6 +169,23 @@ mod tests {
     }
 
     #[test]
+    fn a_file_asks_for_the_whole_frames_flow_by_name() {
+        use crate::perception::FlowRegion;
+        let c = Config::from_toml("[perception]\nflow_region = \"frame\"\n").unwrap();
+        assert_eq!(c.perception.flow_region, FlowRegion::Frame);
+        assert_eq!(c.perception.flow_margin, 8);
+        let c = Config::from_toml("[perception]\nflow_margin = 3\n").unwrap();
+        assert_eq!(
+            (c.perception.flow_region, c.perception.flow_margin),
+            (FlowRegion::Changed, 3)
+        );
+        let e = Config::from_toml("[perception]\nflow_region = \"none\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("changed") && e.contains("frame"), "{e}");
+    }
+
+    #[test]
     fn a_field_overrides_its_default_and_unknown_fields_are_errors() {
         let c = Config::from_toml("[forward_model]\nepochs = 10\n").unwrap();
         assert_eq!(c.forward_model.epochs, 10);

@@ -1,7 +1,7 @@
 //! DIS flow on image pairs with known flow: sub-pixel translations, a small rotation, a moving
 //! textured patch on a static background. Prints the endpoint error (EPE) of each case.
 
-use actors::perception::{DisParams, Perception, PerceptionParams};
+use actors::perception::{DisParams, FlowRegion, Perception, PerceptionParams};
 
 const W: usize = 640;
 const H: usize = 480;
@@ -82,10 +82,10 @@ fn epe(
 }
 
 /// The flow of `prev` -> `cur` on every pixel (these tests measure the flow engine everywhere,
-/// not only where the image changed: `flow_margin` off).
+/// not only where the image changed: `flow_region = "frame"`).
 fn run(params: PerceptionParams, prev: &[u8], cur: &[u8]) -> Perception {
     let params = PerceptionParams {
-        flow_margin: None,
+        flow_region: FlowRegion::Frame,
         ..params
     };
     let mut p = Perception::new(params).unwrap();

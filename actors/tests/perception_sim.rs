@@ -7,7 +7,7 @@
 //! against the centroid of the *true* moving region (same threshold on `Sim::flow`), which is
 //! what s_v should be, and its distance to the true hand is reported and bounded loosely.
 
-use actors::perception::{Perception, PerceptionParams};
+use actors::perception::{FlowRegion, Perception, PerceptionParams};
 use sim::config::{SceneConfig, SceneKind};
 use sim::flow::FlowField;
 use sim::image::Encoding;
@@ -133,7 +133,7 @@ fn bgr8_and_rgb8_give_the_same_features() {
     assert!(detected > 0);
 }
 
-/// Flow only around the changed cells (the default, `flow_margin`) against flow on the whole
+/// Flow only around the changed cells (the default, `flow_region = "changed"`) against flow on the whole
 /// frame: the features are those of the whole frame's flow, up to what the rectangle's far
 /// edges change in the search (measured: 0.04–0.15 px on the largest blob's centroid, 0.1–0.4 %
 /// of its area, median over a wave).
@@ -142,9 +142,9 @@ fn flow_around_the_change_gives_the_whole_frames_features() {
     for (kind, seed) in [(SceneKind::Mirror, 5), (SceneKind::Human, 6)] {
         let mut sim = Sim::new(SceneConfig::new(kind, seed)).unwrap();
         let around = PerceptionParams::default();
-        assert!(around.flow_margin.is_some());
+        assert_eq!(around.flow_region, FlowRegion::Changed);
         let whole = PerceptionParams {
-            flow_margin: None,
+            flow_region: FlowRegion::Frame,
             ..around
         };
         let (mut a, mut b) = (

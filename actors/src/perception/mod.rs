@@ -17,5 +17,5 @@ pub mod variational;
 
 pub use error::PerceptionError;
 pub use features::{BlobFeature, Features};
-pub use params::{DisParams, PerceptionParams, VariationalParams};
+pub use params::{DisParams, FlowRegion, PerceptionParams, VariationalParams};
 pub use stream::Perception;

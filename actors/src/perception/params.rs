@@ -277,10 +277,26 @@ pub struct PerceptionParams {
     /// than this between the frames (0–255 scale). Vetoes the flow DIS finds on repeating
     /// textures where nothing moves. Default 2.0; 0 turns the gate off.
     pub change_threshold: f32,
-    /// Flow only around what changed ([`super::region`]): on the rectangle holding every
-    /// changed cell grown by this many cells of the flow's finest level on each side (with
-    /// the change gate on). `None`: on the whole frame, every frame. Default 8 (32 px).
-    pub flow_margin: Option<usize>,
+    /// Where DIS computes the flow: `changed` (default), around what changed; `frame`, on the
+    /// whole frame, every frame. Without the change gate (`change_threshold = 0`) it is the
+    /// whole frame.
+    pub flow_region: FlowRegion,
+    /// With `flow_region = "changed"`, the rectangle holding every changed cell is grown by
+    /// this many cells of the flow's finest level on each side ([`super::region`]). Default 8
+    /// (32 px).
+    pub flow_margin: usize,
+}
+
+/// Where DIS computes the flow ([`PerceptionParams::flow_region`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlowRegion {
+    /// On the rectangle around the cells whose brightness changed, grown by
+    /// [`PerceptionParams::flow_margin`]; a frame where nothing changed has no flow.
+    #[default]
+    Changed,
+    /// On the whole frame, every frame.
+    Frame,
 }
 
 impl Default for PerceptionParams {
@@ -293,7 +309,8 @@ impl Default for PerceptionParams {
             min_blob_pixels: 100,
             eight_connected: true,
             change_threshold: 2.0,
-            flow_margin: Some(8),
+            flow_region: FlowRegion::Changed,
+            flow_margin: 8,
         }
     }
 }

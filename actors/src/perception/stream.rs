@@ -9,7 +9,7 @@ use super::error::PerceptionError;
 use super::features::{BlobFeature, Features};
 use super::gray::{check_frame, parse_encoding};
 use super::histogram::direction_histogram;
-use super::params::PerceptionParams;
+use super::params::{FlowRegion, PerceptionParams};
 use super::pyramid::Pyramid;
 use super::region::{flow_region, Growth, Region};
 
@@ -156,14 +156,16 @@ impl Perception {
         }
         let (_, coarsest) = self.dis.levels_for(self.cur.width, self.cur.height);
         let plane = &self.cur.levels[level];
-        let at = match p.flow_margin.filter(|_| p.change_threshold > 0.0) {
-            None => FlowAt::Frame,
-            Some(margin) => {
+        let gated = p.change_threshold > 0.0;
+        let at = match p.flow_region {
+            FlowRegion::Frame => FlowAt::Frame,
+            FlowRegion::Changed if !gated => FlowAt::Frame,
+            FlowRegion::Changed => {
                 let up = coarsest.saturating_sub(level);
                 // On the coarsest level's cells and on the patch grid of every level, so the
                 // rectangle's patches are the frame's, up to the rectangle's far edges.
                 let growth = Growth {
-                    margin,
+                    margin: p.flow_margin,
                     align: p.dis.patch_stride << up,
                     min_side: p.dis.patch_size << up,
                 };

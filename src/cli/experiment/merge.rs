@@ -257,19 +257,15 @@ mod tests {
 
     use super::super::shard::Plan;
     use super::super::table::tests::ran;
+    use super::super::Trials;
     use super::*;
 
     fn plan(config: &Config) -> Plan {
-        Plan::new(
-            "smoke",
-            &[],
-            &[Split::Test, Split::Dev],
-            Some(1),
-            2.0,
-            config,
-            &ContingencyModel::shipped().unwrap(),
-        )
-        .unwrap()
+        let every = Trials {
+            max_duration_s: 2.0,
+            ..Trials::new(config.clone(), ContingencyModel::shipped().unwrap())
+        };
+        Plan::new("smoke", &[], &[Split::Test, Split::Dev], Some(1), &every).unwrap()
     }
 
     /// Shard `k` of `n` of `plan` as its file (`shard-K.json`) would have it, every trial
@@ -362,6 +358,19 @@ mod tests {
         };
         let e = error(vec![shard(&p, 1, 2), shard(&longer, 2, 2)]);
         assert!(e.contains("its max_duration_s is 60.0, not 2.0"), "{e}");
+        let late = Plan {
+            camera_latency_frames: Some(1),
+            ..p.clone()
+        };
+        let e = error(vec![shard(&p, 1, 2), shard(&late, 2, 2)]);
+        assert!(
+            e.contains("its camera_latency_frames is 1, not null"),
+            "{e}"
+        );
+        // A file from before the field: null, the scenes' own latency.
+        let mut old = serde_json::to_value(&p).unwrap();
+        old.as_object_mut().unwrap().remove("camera_latency_frames");
+        assert_eq!(serde_json::from_value::<Plan>(old).unwrap(), p);
     }
 
     #[test]

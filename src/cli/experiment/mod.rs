@@ -98,6 +98,46 @@ pub struct Args {
     /// A trial still undecided after this many sim seconds counts as undecided.
     #[arg(long, default_value_t = 60.0)]
     max_duration: f64,
+    /// The simulated camera's latency in every trial, frames (`camera.latency_frames`, at most
+    /// 30): with 1 or more the camera draws the next frame while the actors work on the last,
+    /// and trials run faster [default: the scenes', 0]. The run record keeps it.
+    #[arg(long, value_name = "FRAMES", value_parser = clap::value_parser!(u32).range(0..=30))]
+    camera_latency: Option<u32>,
+}
+
+/// What every trial of a run shares besides its condition and seeds.
+#[derive(Clone)]
+pub struct Trials {
+    pub config: Config,
+    pub contingency: ContingencyModel,
+    /// `--max-duration`: a trial still undecided after this many sim seconds is undecided.
+    pub max_duration_s: f64,
+    /// `--camera-latency`: `camera.latency_frames` of every scene; `None`: the scenes' own.
+    pub camera_latency_frames: Option<u32>,
+}
+
+impl Trials {
+    /// `config` and `contingency`, 60 s at most, the scenes' camera.
+    pub fn new(config: Config, contingency: ContingencyModel) -> Self {
+        Trials {
+            config,
+            contingency,
+            max_duration_s: 60.0,
+            camera_latency_frames: None,
+        }
+    }
+
+    /// The trial of `job` of `c`.
+    fn spec(&self, job: &Job, c: &Condition) -> TrialSpec {
+        let mut scene = c.scene_config(job.scene_seed);
+        if let Some(frames) = self.camera_latency_frames {
+            scene.camera.latency_frames = frames;
+        }
+        let mut spec = TrialSpec::new(scene, job.seed, self.contingency.clone());
+        spec.settings.config = self.config.clone();
+        spec.max_duration_s = self.max_duration_s;
+        spec
+    }
 }
 
 /// `selfother experiment`'s subcommands.
@@ -138,21 +178,9 @@ struct Outputs {
 
 /// Runs one trial; one that cannot run (its scene cannot be built, the pipeline fails) is a
 /// result with its error.
-fn run_one(
-    job: &Job,
-    c: &Condition,
-    config: &Config,
-    contingency: &ContingencyModel,
-    max_duration: f64,
-) -> TrialResult {
+fn run_one(job: &Job, c: &Condition, trials: &Trials) -> TrialResult {
     let started = Instant::now();
-    let mut spec = TrialSpec::new(
-        c.scene_config(job.scene_seed),
-        job.seed,
-        contingency.clone(),
-    );
-    spec.settings.config = config.clone();
-    spec.max_duration_s = max_duration;
+    let mut spec = trials.spec(job, c);
     let mut result = TrialResult {
         scene_seed: job.scene_seed,
         seed: job.seed,
@@ -220,10 +248,8 @@ pub fn run_suite(
     conditions: &[Condition],
     splits: &[Split],
     shard: Shard,
-    config: &Config,
-    contingency: &ContingencyModel,
+    trials: &Trials,
     jobs_n: Option<usize>,
-    max_duration: f64,
 ) -> anyhow::Result<(Vec<Row>, f64)> {
     let everything = suite::all_jobs(conditions, splits);
     let total = everything.len();
@@ -263,8 +289,7 @@ pub fn run_suite(
     let workers: Vec<_> = (0..jobs_n)
         .map(|_| {
             let (queue, tx) = (Arc::clone(&queue), tx.clone());
-            let (config, contingency, conditions) =
-                (config.clone(), contingency.clone(), conditions.to_vec());
+            let (trials, conditions) = (trials.clone(), conditions.to_vec());
             std::thread::spawn(move || loop {
                 let Some((group, job)) =
                     queue.lock().unwrap_or_else(|p| p.into_inner()).pop_front()
@@ -272,7 +297,7 @@ pub fn run_suite(
                     return;
                 };
                 let c = &conditions[job.condition];
-                let r = run_one(&job, c, &config, &contingency, max_duration);
+                let r = run_one(&job, c, &trials);
                 if tx.send((group, r)).is_err() {
                     return;
                 }
@@ -329,25 +354,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         return merge_files(m);
     }
     let (config, contingency) = a.algorithms.load()?;
+    let trials = Trials {
+        max_duration_s: a.max_duration,
+        camera_latency_frames: a.camera_latency,
+        ..Trials::new(config, contingency)
+    };
     let splits = a.split.list();
-    let plan = Plan::new(
-        &a.suite,
-        &a.sweep,
-        &splits,
-        a.trials,
-        a.max_duration,
-        &config,
-        &contingency,
-    )?;
-    let (mut rows, wall) = run_suite(
-        &plan.conditions()?,
-        &splits,
-        a.shard,
-        &config,
-        &contingency,
-        a.jobs,
-        a.max_duration,
-    )?;
+    let plan = Plan::new(&a.suite, &a.sweep, &splits, a.trials, &trials)?;
+    let (mut rows, wall) = run_suite(&plan.conditions()?, &splits, a.shard, &trials, a.jobs)?;
     if !a.shard.is_whole() {
         // A shard's table and JSON have the rows it ran trials of.
         rows.retain(|r| r.trials > 0);
@@ -455,22 +469,22 @@ mod tests {
     use actors::evidence::Verdict;
     use sim::SceneKind;
 
+    /// The defaults and the shipped classifier, `max_duration_s` at most.
+    fn shipped(max_duration_s: f64) -> Trials {
+        Trials {
+            max_duration_s,
+            ..Trials::new(Config::default(), ContingencyModel::shipped().unwrap())
+        }
+    }
+
     /// The two-agent row end to end: the trial runs past its verdict with the truth tap on,
     /// and records the blob it held "self" as my reflection's.
     #[test]
     fn a_two_agent_trial_records_whether_the_blob_it_held_self_is_mine() {
         let c = suite::paper(true, None).pop().unwrap();
         assert!(c.names_blob, "{c:?}");
-        let (rows, _) = run_suite(
-            &[c],
-            &[Split::Dev],
-            Shard::WHOLE,
-            &Config::default(),
-            &ContingencyModel::shipped().unwrap(),
-            Some(1),
-            60.0,
-        )
-        .unwrap();
+        let (rows, _) =
+            run_suite(&[c], &[Split::Dev], Shard::WHOLE, &shipped(60.0), Some(1)).unwrap();
         let t = &rows[0].results[0];
         assert_eq!(t.verdict, Some(Verdict::SelfAgent), "{t:?}");
         assert_eq!(t.self_blob, Some(table::SelfBlob::Mine), "{t:?}");
@@ -483,6 +497,26 @@ mod tests {
     }
 
     #[test]
+    fn camera_latency_reaches_every_trials_scene_and_the_run_record() {
+        let c = Condition::new("robot", SceneKind::Robot, 1, Verdict::Other);
+        let job = &suite::all_jobs(std::slice::from_ref(&c), &[Split::Test])[0].1;
+        let own = shipped(1.0);
+        assert_eq!(own.spec(job, &c).scene, c.scene_config(job.scene_seed));
+        let late = Trials {
+            camera_latency_frames: Some(2),
+            ..own
+        };
+        let spec = late.spec(job, &c);
+        assert_eq!(spec.scene.camera.latency_frames, 2);
+        assert_eq!(
+            (spec.max_duration_s, spec.scene.seed),
+            (1.0, job.scene_seed)
+        );
+        let plan = Plan::new("smoke", &[], &[Split::Test], Some(1), &late).unwrap();
+        assert_eq!(plan.camera_latency_frames, Some(2));
+    }
+
+    #[test]
     fn a_shard_runs_the_trials_at_its_positions_only() {
         let conditions = [
             Condition::new("static", SceneKind::Static, 3, Verdict::Other),
@@ -492,10 +526,8 @@ mod tests {
             &conditions,
             &[Split::Dev],
             Shard::new(2, 3).unwrap(),
-            &Config::default(),
-            &ContingencyModel::shipped().unwrap(),
+            &shipped(0.2),
             Some(2),
-            0.2,
         )
         .unwrap();
         // Positions 1 and 4: static's second trial, robot's second.
@@ -532,10 +564,8 @@ mod tests {
             &conditions,
             &[Split::Dev],
             Shard::WHOLE,
-            &Config::default(),
-            &ContingencyModel::shipped().unwrap(),
+            &shipped(0.5),
             Some(1),
-            0.5,
         )
         .unwrap();
         let errors: Vec<(usize, usize)> = rows.iter().map(|r| (r.trials, r.errors)).collect();

@@ -14,13 +14,12 @@
 use std::fmt;
 use std::str::FromStr;
 
-use actors::config::Config;
-use actors::contingency::ContingencyModel;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use super::robustness;
 use super::suite::{self, Condition, Split};
+use super::Trials;
 
 /// Shard `index` of `count` (1-based: `1/1` is the whole suite). As text and in JSON `K/N`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -134,6 +133,10 @@ pub struct Plan {
     pub contingency_sha256: String,
     /// Trials in the whole suite (the length of its job list).
     pub suite_trials: usize,
+    /// `--camera-latency`, frames; null: the scenes' own (0). (Absent in files written
+    /// before it existed: null.)
+    #[serde(default)]
+    pub camera_latency_frames: Option<u32>,
 }
 
 /// Why a plan names no suite this binary has.
@@ -150,16 +153,15 @@ pub enum PlanError {
 }
 
 impl Plan {
-    /// The plan of `suite` with `sweeps` (`--sweep`: empty for all) on `splits`, with the
-    /// hashes of `config` and `contingency`.
+    /// The plan of `suite` with `sweeps` (`--sweep`: empty for all) on `splits`, `trials`
+    /// per condition (`--trials`), with what `every` trial shares (the hashes of its
+    /// configuration and classifier).
     pub fn new(
         suite: &str,
         sweeps: &[String],
         splits: &[Split],
         trials: Option<usize>,
-        max_duration_s: f64,
-        config: &Config,
-        contingency: &ContingencyModel,
+        every: &Trials,
     ) -> Result<Plan, PlanError> {
         let sweeps: Vec<String> = if suite == "robustness" {
             if let Some(bad) = sweeps.iter().find(|s| robustness::sweep(s).is_none()) {
@@ -176,7 +178,8 @@ impl Plan {
             return Err(PlanError::SweepOutsideRobustness);
         };
         let mut weights = Vec::new();
-        contingency
+        every
+            .contingency
             .save(&mut weights)
             .map_err(|e| PlanError::Classifier(e.to_string()))?;
         let mut plan = Plan {
@@ -184,10 +187,11 @@ impl Plan {
             sweeps,
             splits: splits.to_vec(),
             trials,
-            max_duration_s,
-            config_sha256: sha256_hex(config.to_toml().as_bytes()),
+            max_duration_s: every.max_duration_s,
+            config_sha256: sha256_hex(every.config.to_toml().as_bytes()),
             contingency_sha256: sha256_hex(&weights),
             suite_trials: 0,
+            camera_latency_frames: every.camera_latency_frames,
         };
         plan.suite_trials = plan.jobs()?.len();
         Ok(plan)
@@ -244,6 +248,8 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use actors::config::Config;
+    use actors::contingency::ContingencyModel;
 
     #[test]
     fn k_of_n_parses_and_nothing_else_does() {
@@ -308,15 +314,8 @@ mod tests {
 
     fn plan(suite: &str, sweeps: &[&str], config: &Config) -> Result<Plan, PlanError> {
         let sweeps: Vec<String> = sweeps.iter().map(|s| s.to_string()).collect();
-        Plan::new(
-            suite,
-            &sweeps,
-            &[Split::Test],
-            Some(1),
-            60.0,
-            config,
-            &ContingencyModel::shipped().unwrap(),
-        )
+        let every = Trials::new(config.clone(), ContingencyModel::shipped().unwrap());
+        Plan::new(suite, &sweeps, &[Split::Test], Some(1), &every)
     }
 
     #[test]
