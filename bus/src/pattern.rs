@@ -8,6 +8,9 @@ use crate::BusError;
 pub struct ChannelPattern {
     source: String,
     regex: Regex,
+    /// The pattern has no metacharacter: a channel matches when it is the pattern, and is
+    /// compared as a string (what almost every subscription is, once per message).
+    literal: bool,
 }
 
 impl ChannelPattern {
@@ -23,12 +26,16 @@ impl ChannelPattern {
         Ok(Self {
             source: pattern.to_owned(),
             regex,
+            literal: regex::escape(pattern) == pattern,
         })
     }
 
     /// Whether `channel` matches the whole pattern.
     pub fn matches(&self, channel: &str) -> bool {
-        self.regex.is_match(channel)
+        match self.literal {
+            true => channel == self.source,
+            false => self.regex.is_match(channel),
+        }
     }
 
     /// The pattern as written.
@@ -50,6 +57,24 @@ mod tests {
         assert!(exact.matches("BELIEF") && !exact.matches("BELIEFS"));
         let alt = ChannelPattern::new("A|B").unwrap();
         assert!(alt.matches("A") && alt.matches("B") && !alt.matches("AB"));
+        // Literal or not, a pattern means what the regex means.
+        for (pattern, literal) in [
+            ("BELIEF", true),
+            ("CAM_2", true),
+            ("a-b", false),
+            ("A.B", false),
+            ("", true),
+        ] {
+            let p = ChannelPattern::new(pattern).unwrap();
+            assert_eq!(p.literal, literal, "{pattern}");
+            for channel in ["BELIEF", "CAM_2", "a-b", "A.B", "AxB", "", "BELIEF2"] {
+                assert_eq!(
+                    p.matches(channel),
+                    p.regex.is_match(channel),
+                    "{pattern} {channel}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -27,12 +27,19 @@ pub struct Args {
     camera_latency: Option<u32>,
 }
 
-/// CPU time this thread has run, s (Linux `/proc/thread-self/schedstat`, ns).
+/// CPU time this thread has run, s (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`: one system call
+/// and no file to open, so the tap that reads it once a frame adds little to what it measures).
 fn thread_cpu_s() -> f64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .map_or(f64::NAN, |ns| ns * 1e-9)
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec for the call's duration, and
+    // CLOCK_THREAD_CPUTIME_ID is a clock every Linux has; on failure `ts` is not read.
+    if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
 /// CPU time of this process, every thread's, living or ended, s (`/proc/self/stat`: utime
