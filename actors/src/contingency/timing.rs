@@ -304,11 +304,19 @@ impl Timing {
         }
     }
 
-    /// The newest speed stamped before `utime` (as a frame pairs with the joint state before
-    /// it).
-    fn speed_before(&self, utime: i64) -> Option<f64> {
-        let i = self.speeds.partition_point(|&(t, _)| t < utime);
-        i.checked_sub(1).map(|i| self.speeds[i].1)
+    /// The newest speed stamped before each of `times` (as a frame pairs with the joint state
+    /// before it), for `times` in increasing order: one walk through the speeds. `None` once a
+    /// time has no speed before it.
+    fn speeds_before(&self, times: impl Iterator<Item = i64>) -> Option<Vec<f64>> {
+        let mut i = 0;
+        times
+            .map(|x| {
+                while self.speeds.get(i).is_some_and(|&(t, _)| t < x) {
+                    i += 1;
+                }
+                i.checked_sub(1).map(|i| self.speeds[i].1)
+            })
+            .collect()
     }
 
     /// The seen motion `y` of the frame at `utime`, then the estimate (`None` while no block
@@ -351,20 +359,20 @@ impl Timing {
     fn current_block(&self) -> Option<Block> {
         let k_max = self.cfg.max_lag();
         let step_us = self.cfg.lag_step_s * 1e6;
-        // Frames whose partner speed exists at every lag.
-        let mut y = Vec::with_capacity(self.seen.len());
-        let mut u: Vec<Vec<f64>> = vec![Vec::with_capacity(self.seen.len()); k_max + 1];
-        for &(t, v) in &self.seen {
-            let lagged: Option<Vec<f64>> = (0..=k_max)
-                .map(|k| self.speed_before(t - (k as f64 * step_us) as i64))
-                .collect();
-            if let Some(lagged) = lagged {
-                y.push(v);
-                for (k, s) in lagged.into_iter().enumerate() {
-                    u[k].push(s);
-                }
-            }
-        }
+        let lag_us = |k: usize| (k as f64 * step_us) as i64;
+        // Frames whose partner speed exists at every lag: at the largest, then at every other.
+        let oldest = self.speeds.front().map(|&(t, _)| t);
+        let counted: Vec<(i64, f64)> = self
+            .seen
+            .iter()
+            .filter(|&&(t, _)| oldest.is_some_and(|o| o < t - lag_us(k_max)))
+            .copied()
+            .collect();
+        let y: Vec<f64> = counted.iter().map(|&(_, v)| v).collect();
+        // The frames are in time order, so are their lagged times at each lag.
+        let u: Vec<Vec<f64>> = (0..=k_max)
+            .map(|k| self.speeds_before(counted.iter().map(|&(t, _)| t - lag_us(k))))
+            .collect::<Option<_>>()?;
         let centred = |v: &[f64]| {
             let mean = v.iter().sum::<f64>() / v.len() as f64;
             v.iter().map(|x| x - mean).collect::<Vec<f64>>()
