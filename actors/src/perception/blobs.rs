@@ -110,6 +110,24 @@ impl Window {
             .clone()
             .map(move |y| y * width + self.cols.start..y * width + self.cols.end)
     }
+
+    /// The index ranges, row by row, of this window's pixels outside `next` (what is left to
+    /// clear when `next` is written over a plane that held this window).
+    pub fn outside<'a>(
+        &'a self,
+        next: &'a Window,
+        width: usize,
+    ) -> impl Iterator<Item = std::ops::Range<usize>> + 'a {
+        let (a, b) = (self.cols.start, self.cols.end);
+        self.rows.clone().flat_map(move |y| {
+            let row = |x0: usize, x1: usize| (x0 < x1).then_some(y * width + x0..y * width + x1);
+            let parts = match next.rows.contains(&y) && !next.cols.is_empty() {
+                true => [row(a, b.min(next.cols.start)), row(a.max(next.cols.end), b)],
+                false => [row(a, b), None],
+            };
+            parts.into_iter().flatten()
+        })
+    }
 }
 
 impl Components {
@@ -232,6 +250,40 @@ impl Components {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_windows_pixels_outside_another() {
+        let w = 10;
+        let pixels = |r: &mut dyn Iterator<Item = std::ops::Range<usize>>| {
+            let mut v: Vec<usize> = r.flatten().collect();
+            v.sort();
+            v
+        };
+        let win =
+            |x: std::ops::Range<usize>, y: std::ops::Range<usize>| Window { cols: x, rows: y };
+        let brute = |a: &Window, b: &Window| {
+            let inside =
+                |win: &Window, i: usize| win.cols.contains(&(i % w)) && win.rows.contains(&(i / w));
+            (0..w * 8)
+                .filter(|&i| inside(a, i) && !inside(b, i))
+                .collect::<Vec<_>>()
+        };
+        let cases = [
+            (win(2..7, 1..5), win(4..9, 3..7)),
+            (win(2..7, 1..5), win(3..5, 2..3)),
+            (win(2..7, 1..5), win(0..10, 0..8)),
+            (win(2..7, 1..5), win(0..0, 0..0)),
+            (win(2..7, 1..5), win(8..9, 1..5)),
+            (win(0..0, 0..0), win(1..3, 1..3)),
+        ];
+        for (a, b) in cases {
+            assert_eq!(
+                pixels(&mut a.outside(&b, w)),
+                brute(&a, &b),
+                "{a:?} outside {b:?}"
+            );
+        }
+    }
 
     fn mask(rows: &[&str]) -> (Vec<bool>, usize, usize) {
         let w = rows[0].len();

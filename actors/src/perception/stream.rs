@@ -40,6 +40,8 @@ pub struct Perception {
     dx: Vec<f32>,
     dy: Vec<f32>,
     mask: Vec<bool>,
+    /// The pixels the mask may be set in (the last segmentation's window).
+    mask_window: Window,
     /// The flow at the mask's pixels, row by row.
     moving: Vec<(f32, f32)>,
     /// Cells of the finest flow level whose brightness changed ([`super::change`]).
@@ -64,6 +66,10 @@ impl Perception {
             dx: Vec::new(),
             dy: Vec::new(),
             mask: Vec::new(),
+            mask_window: Window {
+                cols: 0..0,
+                rows: 0..0,
+            },
             moving: Vec::new(),
             changed: Vec::new(),
             components: Components::default(),
@@ -183,7 +189,8 @@ impl Perception {
             // Zero what the last flow set, once the buffers are the frame's size.
             match self.flow_at {
                 FlowAt::Region(_) if self.dx.len() == w * h => {
-                    for y in self.flow_at.window(level, w, h).rows_of(w) {
+                    let (last, next) = (self.flow_at.window(level, w, h), at.window(level, w, h));
+                    for y in last.outside(&next, w) {
                         self.dx[y.clone()].fill(0.0);
                         self.dy[y].fill(0.0);
                     }
@@ -236,8 +243,19 @@ impl Perception {
         let window = self.flow_at.window(level, w, h);
         let (dx, dy) = flow_xy(self.flow_at, &self.dis, &self.dx, &self.dy);
         let t2 = p.moving_threshold * p.moving_threshold;
-        self.mask.clear();
-        self.mask.resize(w * h, false);
+        // Clear what the last mask set outside this window (the window is written whole).
+        match self.mask.len() == w * h {
+            true => {
+                for y in self.mask_window.outside(&window, w) {
+                    self.mask[y].fill(false);
+                }
+            }
+            false => {
+                self.mask.clear();
+                self.mask.resize(w * h, false);
+            }
+        }
+        self.mask_window = window.clone();
         let cells = &self.cur.levels[level];
         let (cw, ch) = (cells.width.max(1), cells.height.max(1));
         let gate = p.change_threshold > 0.0;
