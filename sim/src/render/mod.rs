@@ -1,6 +1,7 @@
-//! The CPU renderer, single-threaded: a background drawn once (room, mirror, static solids),
-//! copied per frame; the moving solids ray cast within their screen bounds, directly and in
-//! the mirror, z-buffered; then flicker and noise. Besides the picture it keeps, per pixel,
+//! The CPU renderer, single-threaded: a background drawn once (room, mirror, static solids);
+//! the moving solids ray cast within their screen bounds, directly and in the mirror,
+//! z-buffered, into a clean picture where only what they touched in the last frame is put
+//! back from the background; then flicker and noise, from the clean picture into the frame. Besides the picture it keeps, per pixel,
 //! which moving solid is seen there (the id buffer), which gives true hand visibility and,
 //! with the solids' previous poses, true optical flow.
 
@@ -119,9 +120,12 @@ pub struct Renderer {
     background: Background,
     post: Post,
     image: Image,
+    /// The frame before flicker and noise: the background with the moving solids drawn in.
+    clean: Vec<u8>,
     depth: Vec<f32>,
     id: Vec<u16>,
-    /// Where moving solids may have touched depth and ids in the last frame.
+    /// Where moving solids may have touched the clean picture, depth and ids in the last
+    /// frame.
     dirty: Rect,
     current: Vec<Prepared>,
     previous: Vec<Prepared>,
@@ -154,6 +158,7 @@ impl Renderer {
         let mut image = Image::new(k.width, k.height, cfg.encoding);
         image.data.copy_from_slice(&background.colour);
         Self {
+            clean: background.colour.clone(),
             cam,
             camera,
             mirror,
@@ -180,11 +185,11 @@ impl Renderer {
     pub fn render(&mut self, dynamics: &[Primitive], frame: u64, t: f64) -> &Image {
         let dynamics = &dynamics[..dynamics.len().min(MAX_DYNAMIC)];
         let w = self.cam.width;
-        self.image.data.copy_from_slice(&self.background.colour);
         let d = self.dirty;
         if !d.is_empty() {
             for y in d.y0..=d.y1 {
                 let (a, b) = (y * w + d.x0, y * w + d.x1 + 1);
+                self.clean[3 * a..3 * b].copy_from_slice(&self.background.colour[3 * a..3 * b]);
                 self.depth[a..b].copy_from_slice(&self.background.depth[a..b]);
                 self.id[a..b].fill(0);
             }
@@ -206,7 +211,7 @@ impl Renderer {
         }
         let (red, blue) = self.image.encoding.red_blue();
         let mut target = Target {
-            colour: &mut self.image.data,
+            colour: &mut self.clean,
             depth: &mut self.depth,
             id: &mut self.id,
             glass: &self.background.glass,
@@ -220,7 +225,8 @@ impl Renderer {
             dirty = dirty.union(draw(p, &self.cam, &mut target));
         }
         self.dirty = dirty;
-        self.post.apply(&mut self.image.data, 3 * w, frame, t);
+        self.post
+            .apply(&self.clean, &mut self.image.data, 3 * w, frame, t);
         &self.image
     }
 

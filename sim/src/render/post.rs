@@ -56,32 +56,33 @@ impl Post {
         1.0 + self.flicker * (0.7 * wave + 0.3 * jitter)
     }
 
-    /// Applies gain and noise to `data` (rows of `stride` bytes).
-    pub fn apply(&self, data: &mut [u8], stride: usize, frame: u64, t: f64) {
+    /// Writes `src` with gain and noise into `dst` (the same length; rows of `stride` bytes).
+    pub fn apply(&self, src: &[u8], dst: &mut [u8], stride: usize, frame: u64, t: f64) {
         let gain = (self.gain(frame, t) * 256.0).round() as i32;
         let noisy = self.sigma > 0.0 && self.table.len() >= TABLE + stride;
         if gain == 256 && !noisy {
+            dst.copy_from_slice(src);
             return;
         }
         let mut rng = Rng::indexed(self.seed, "camera-noise", frame);
-        for row in data.chunks_exact_mut(stride) {
+        for (row, out) in src.chunks_exact(stride).zip(dst.chunks_exact_mut(stride)) {
             if noisy {
                 let start = rng.below(TABLE);
                 let noise = &self.table[start..start + stride];
                 if gain == 256 {
                     // No flicker: the same sums in 16 bits, which the compiler vectorises.
-                    for (p, n) in row.iter_mut().zip(noise) {
-                        *p = (i16::from(*p) + *n).clamp(0, 255) as u8;
+                    for ((o, p), n) in out.iter_mut().zip(row).zip(noise) {
+                        *o = (i16::from(*p) + *n).clamp(0, 255) as u8;
                     }
                 } else {
-                    for (p, n) in row.iter_mut().zip(noise) {
+                    for ((o, p), n) in out.iter_mut().zip(row).zip(noise) {
                         let v = ((i32::from(*p) * gain) >> 8) + i32::from(*n);
-                        *p = v.clamp(0, 255) as u8;
+                        *o = v.clamp(0, 255) as u8;
                     }
                 }
             } else {
-                for p in row.iter_mut() {
-                    *p = ((i32::from(*p) * gain) >> 8).clamp(0, 255) as u8;
+                for (o, p) in out.iter_mut().zip(row) {
+                    *o = ((i32::from(*p) * gain) >> 8).clamp(0, 255) as u8;
                 }
             }
         }
@@ -91,6 +92,12 @@ impl Post {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `data` after [`Post::apply`].
+    fn applied(post: &Post, data: &mut [u8], stride: usize, frame: u64, t: f64) {
+        let src = data.to_vec();
+        post.apply(&src, data, stride, frame, t);
+    }
 
     fn cfg(sigma: f64, flicker: f64) -> CameraConfig {
         CameraConfig {
@@ -105,7 +112,7 @@ mod tests {
         let stride = 300;
         let post = Post::new(&cfg(3.0, 0.0), 1, stride);
         let mut a = vec![128u8; stride * 200];
-        post.apply(&mut a, stride, 0, 0.0);
+        applied(&post, &mut a, stride, 0, 0.0);
         let n = a.len() as f64;
         let mean = a.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
         let var = a
@@ -116,13 +123,19 @@ mod tests {
         assert!((mean - 128.0).abs() < 0.2, "{mean}");
         assert!((var.sqrt() - 3.0).abs() < 0.2, "{}", var.sqrt());
         let mut b = vec![128u8; stride * 200];
-        post.apply(&mut b, stride, 0, 0.0);
+        applied(&post, &mut b, stride, 0, 0.0);
         assert_eq!(a, b);
         let mut c = vec![128u8; stride * 200];
-        post.apply(&mut c, stride, 1, 0.0);
+        applied(&post, &mut c, stride, 1, 0.0);
         assert_ne!(a, c, "another frame, other noise");
         let mut d = vec![128u8; stride * 200];
-        Post::new(&cfg(3.0, 0.0), 2, stride).apply(&mut d, stride, 0, 0.0);
+        applied(
+            &Post::new(&cfg(3.0, 0.0), 2, stride),
+            &mut d,
+            stride,
+            0,
+            0.0,
+        );
         assert_ne!(a, d, "another seed, other noise");
     }
 
@@ -131,7 +144,7 @@ mod tests {
         let stride = 30;
         let quiet = Post::new(&cfg(0.0, 0.0), 1, stride);
         let mut a = vec![100u8; stride * 10];
-        quiet.apply(&mut a, stride, 3, 0.1);
+        applied(&quiet, &mut a, stride, 3, 0.1);
         assert!(a.iter().all(|&v| v == 100));
         let flick = Post::new(&cfg(0.0, 0.1), 1, stride);
         let gains: Vec<f64> = (0..30)
