@@ -96,6 +96,14 @@ pub(crate) struct Passes<const L: usize> {
 /// The samples one call of [`Mdn::accumulate_grad_lanes`] takes in training: two AVX2 vectors.
 pub(crate) const LANES: usize = 8;
 
+/// A minibatch: the samples `batch` (indices) of the standardised inputs `z` and targets `y`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Minibatch<'a> {
+    pub z: &'a [[f64; INPUTS]],
+    pub y: &'a [[f64; OUTPUTS]],
+    pub batch: &'a [usize],
+}
+
 impl Mdn {
     /// Standardised input z = (μ − mean) / scale.
     #[inline]
@@ -220,20 +228,18 @@ impl Mdn {
         loss
     }
 
-    /// The summed NLL of the samples `batch` (indices into `z`, `y`) and its gradient added into
-    /// `gh`, `go`, [`LANES`] samples at a time, in AVX2 where the CPU has it
-    /// ([`crate::simd::dispatch`]; the same bits either way).
+    /// The summed NLL of the minibatch `b` and its gradient added into `gh`, `go`, [`LANES`]
+    /// samples at a time, in AVX2 where the CPU has it ([`crate::simd::dispatch`]; the same
+    /// bits either way).
     pub(crate) fn accumulate_batch(
         &self,
-        z: &[[f64; INPUTS]],
-        y: &[[f64; OUTPUTS]],
-        batch: &[usize],
+        b: Minibatch<'_>,
         gh: &mut Dense<INPUTS, HIDDEN>,
         go: &mut Dense<HIDDEN, OUT_ROWS>,
     ) -> f64 {
         crate::simd::dispatch(
             #[inline(always)]
-            || self.accumulate_batch_inline(z, y, batch, gh, go),
+            || self.accumulate_batch_inline(b, gh, go),
         )
     }
 
@@ -241,9 +247,7 @@ impl Mdn {
     #[inline(always)]
     fn accumulate_batch_inline(
         &self,
-        z: &[[f64; INPUTS]],
-        y: &[[f64; OUTPUTS]],
-        batch: &[usize],
+        Minibatch { z, y, batch }: Minibatch<'_>,
         gh: &mut Dense<INPUTS, HIDDEN>,
         go: &mut Dense<HIDDEN, OUT_ROWS>,
     ) -> f64 {
@@ -276,7 +280,12 @@ impl Mdn {
         let n = inputs.len().min(targets.len());
         let z: Vec<_> = inputs[..n].iter().map(|x| self.standardise(x)).collect();
         let all: Vec<usize> = (0..n).collect();
-        let loss = self.accumulate_batch(&z, targets, &all, &mut gh, &mut go);
+        let b = Minibatch {
+            z: &z,
+            y: targets,
+            batch: &all,
+        };
+        let loss = self.accumulate_batch(b, &mut gh, &mut go);
         let s = 1.0 / n.max(1) as f64;
         gh.scale(s);
         go.scale(s);
@@ -417,13 +426,18 @@ mod tests {
         let (mdn, z, y) = network_and_samples(29);
         let batch: Vec<usize> = (0..29).rev().collect();
         let (mut gh, mut go) = (Dense::zeros(), Dense::zeros());
-        let total = mdn.accumulate_batch_inline(&z, &y, &batch, &mut gh, &mut go);
+        let b = Minibatch {
+            z: &z,
+            y: &y,
+            batch: &batch,
+        };
+        let total = mdn.accumulate_batch_inline(b, &mut gh, &mut go);
         let (mut gh2, mut go2) = (Dense::zeros(), Dense::zeros());
         // SAFETY: AVX2 is present (checked above).
         let total2 = unsafe {
             crate::simd::with_avx2(
                 #[inline(always)]
-                || mdn.accumulate_batch_inline(&z, &y, &batch, &mut gh2, &mut go2),
+                || mdn.accumulate_batch_inline(b, &mut gh2, &mut go2),
             )
         };
         assert_eq!(total.to_bits(), total2.to_bits());

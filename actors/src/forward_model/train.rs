@@ -2,7 +2,7 @@
 //! and standard deviation, minibatch Adam on the mean NLL, seeded initialisation and shuffles.
 
 use super::error::MdnError;
-use super::network::{log_sigma_row, mean_row, Mdn, HIDDEN, INPUTS, OUTPUTS, OUT_ROWS};
+use super::network::{log_sigma_row, mean_row, Mdn, Minibatch, HIDDEN, INPUTS, OUTPUTS, OUT_ROWS};
 use crate::nn::init::shuffle;
 use crate::nn::{Adam, AdamConfig, Dense, Rng};
 use crate::robust::median;
@@ -100,7 +100,12 @@ pub fn fit(
         for batch in order.chunks(config.batch_size) {
             let mut gh = Dense::zeros();
             let mut go = Dense::zeros();
-            total += mdn.accumulate_batch(&z, targets, batch, &mut gh, &mut go);
+            let b = Minibatch {
+                z: &z,
+                y: targets,
+                batch,
+            };
+            total += mdn.accumulate_batch(b, &mut gh, &mut go);
             let s = 1.0 / batch.len() as f64;
             gh.scale(s);
             go.scale(s);
