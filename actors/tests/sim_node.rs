@@ -209,9 +209,8 @@ fn lost_frames_are_not_published_nor_waited_for_in_lock_step() {
         channel: "ANSWER".into(),
         timeout,
     });
-    let started = std::time::Instant::now();
     let report = run_on(&bus, c);
-    assert!(started.elapsed() < timeout, "{:?}", started.elapsed());
+    // A dropped frame waited for would have timed out on the barrier: counted here, not timed.
     assert_eq!(report.barrier_missing, 0, "{report}");
     assert_eq!(report.frames + report.frames_dropped, 31);
     assert!(
