@@ -39,9 +39,9 @@ pub struct Perception {
     /// The flow of the whole frame when it was computed on a part (zero outside it).
     dx: Vec<f32>,
     dy: Vec<f32>,
+    /// The moving pixels, set only in the flow's window (`flow` clears the
+    /// last one's outside it).
     mask: Vec<bool>,
-    /// The pixels the mask may be set in (the last segmentation's window).
-    mask_window: Window,
     /// The flow at the mask's pixels, row by row.
     moving: Vec<(f32, f32)>,
     /// Cells of the finest flow level whose brightness changed ([`super::change`]).
@@ -66,10 +66,6 @@ impl Perception {
             dx: Vec::new(),
             dy: Vec::new(),
             mask: Vec::new(),
-            mask_window: Window {
-                cols: 0..0,
-                rows: 0..0,
-            },
             moving: Vec::new(),
             changed: Vec::new(),
             components: Components::default(),
@@ -185,11 +181,24 @@ impl Perception {
             }
         };
         let (w, h) = (self.cur.width, self.cur.height);
+        let (last, next) = (self.flow_at.window(level, w, h), at.window(level, w, h));
+        // `segment` writes the mask in the new window whole: what the last one set outside it
+        // goes.
+        match self.mask.len() == w * h {
+            true => {
+                for y in last.outside(&next, w) {
+                    self.mask[y].fill(false);
+                }
+            }
+            false => {
+                self.mask.clear();
+                self.mask.resize(w * h, false);
+            }
+        }
         if at != FlowAt::Frame {
             // Zero what the last flow set, once the buffers are the frame's size.
             match self.flow_at {
                 FlowAt::Region(_) if self.dx.len() == w * h => {
-                    let (last, next) = (self.flow_at.window(level, w, h), at.window(level, w, h));
                     for y in last.outside(&next, w) {
                         self.dx[y.clone()].fill(0.0);
                         self.dy[y].fill(0.0);
@@ -212,9 +221,8 @@ impl Perception {
                 self.dis
                     .compute_from(&self.cur_part, &self.prev_part, coarsest);
                 // The engine's flow of the rectangle into the frame's (rows of the same width).
-                let (window, dis) = (at.window(level, w, h), &self.dis);
-                let rw = window.cols.len();
-                for (k, y) in window.rows_of(w).enumerate() {
+                let (dis, rw) = (&self.dis, next.cols.len());
+                for (k, y) in next.rows_of(w).enumerate() {
                     self.dx[y.clone()].copy_from_slice(&dis.dx()[k * rw..][..rw]);
                     self.dy[y].copy_from_slice(&dis.dy()[k * rw..][..rw]);
                 }
@@ -243,19 +251,6 @@ impl Perception {
         let window = self.flow_at.window(level, w, h);
         let (dx, dy) = flow_xy(self.flow_at, &self.dis, &self.dx, &self.dy);
         let t2 = p.moving_threshold * p.moving_threshold;
-        // Clear what the last mask set outside this window (the window is written whole).
-        match self.mask.len() == w * h {
-            true => {
-                for y in self.mask_window.outside(&window, w) {
-                    self.mask[y].fill(false);
-                }
-            }
-            false => {
-                self.mask.clear();
-                self.mask.resize(w * h, false);
-            }
-        }
-        self.mask_window = window.clone();
         let cells = &self.cur.levels[level];
         let (cw, ch) = (cells.width.max(1), cells.height.max(1));
         let gate = p.change_threshold > 0.0;
