@@ -1,9 +1,9 @@
 //! The CPU renderer, single-threaded: a background drawn once (room, mirror, static solids);
 //! the moving solids ray cast within their screen bounds, directly and in the mirror,
 //! z-buffered, into a clean picture where only what they touched in the last frame is put
-//! back from the background; then flicker and noise, from the clean picture into the frame. Besides the picture it keeps, per pixel,
-//! which moving solid is seen there (the id buffer), which gives true hand visibility and,
-//! with the solids' previous poses, true optical flow.
+//! back from the background; then flicker and noise, from the clean picture into the frame.
+//! Besides the picture it keeps, per pixel, which moving solid is seen there (the id buffer),
+//! which gives true hand visibility and, with the solids' previous poses, true optical flow.
 
 pub mod background;
 pub mod intersect;
