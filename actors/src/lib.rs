@@ -20,4 +20,3 @@ pub mod nn;
 pub mod perception;
 pub mod pipeline;
 pub mod robust;
-pub mod simd;

@@ -68,7 +68,7 @@ impl Material {
     }
 
     /// The albedo at local point `p`.
-    #[inline]
+    #[inline(always)]
     pub fn albedo(&self, p: [f32; 3]) -> [f32; 3] {
         let w = match self.texture {
             Texture::Solid => return self.a,

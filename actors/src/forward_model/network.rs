@@ -229,7 +229,7 @@ impl Mdn {
     }
 
     /// The summed NLL of the minibatch `b` and its gradient added into `gh`, `go`, [`LANES`]
-    /// samples at a time, in AVX2 where the CPU has it ([`crate::simd::dispatch`]; the same
+    /// samples at a time, in AVX2 where the CPU has it ([`simd::dispatch`]; the same
     /// bits either way).
     pub(crate) fn accumulate_batch(
         &self,
@@ -237,7 +237,7 @@ impl Mdn {
         gh: &mut Dense<INPUTS, HIDDEN>,
         go: &mut Dense<HIDDEN, OUT_ROWS>,
     ) -> f64 {
-        crate::simd::dispatch(
+        simd::dispatch(
             #[inline(always)]
             || self.accumulate_batch_inline(b, gh, go),
         )
@@ -420,7 +420,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_and_baseline_batches_agree_bit_for_bit() {
-        if !crate::simd::avx2() {
+        if !simd::avx2() {
             return;
         }
         let (mdn, z, y) = network_and_samples(29);
@@ -435,7 +435,7 @@ mod tests {
         let (mut gh2, mut go2) = (Dense::zeros(), Dense::zeros());
         // SAFETY: AVX2 is present (checked above).
         let total2 = unsafe {
-            crate::simd::with_avx2(
+            simd::with_avx2(
                 #[inline(always)]
                 || mdn.accumulate_batch_inline(b, &mut gh2, &mut go2),
             )

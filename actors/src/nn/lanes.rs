@@ -1,7 +1,7 @@
 //! L samples side by side ("lanes": `x[i][l]` is value i of sample l), and e^x and tanh over
 //! slices of lanes, written so the compiler turns them into vector code (no calls, no branches:
 //! every lane takes the same path and the edge cases are selects). They are `#[inline(always)]`,
-//! so a caller run through [`crate::simd::dispatch`] gets them in AVX2. libm evaluates them one
+//! so a caller run through [`simd::dispatch`] gets them in AVX2. libm evaluates them one
 //! value at a time behind a call, which made them the larger half of the MDN's training time
 //! (20 tanh and 24 exp per sample and step).
 //!

@@ -14,14 +14,13 @@
 //!
 //! Speed: the patch kernels are compiled for 8 px patches with constant loop lengths (other
 //! sizes take the same code with run-time lengths), warp and accumulate row by row with
-//! per-column sums, and the whole search has an AVX2 copy ([`crate::simd`]). Single-threaded
+//! per-column sums, and the whole search has an AVX2 copy ([`simd`]). Single-threaded
 //! and deterministic.
 
 use super::params::DisParams;
 use super::plane::{axis, bilinear, Plane};
 use super::pyramid::Pyramid;
 use super::variational::VariationalRefinement;
-use crate::simd;
 
 /// Per-patch template statistics: Σgx, Σgy and the inverse of the (mean-normalised) Hessian.
 #[derive(Debug, Clone, Copy, Default)]
@@ -105,7 +104,7 @@ impl DisFlow {
 
     /// Computes the flow from `prev` to `cur`. `cur` must have gradients for levels
     /// `finest_scale..levels`, both pyramids [`DisFlow::levels_for`] levels of the same size.
-    /// (The AVX2 copy when the CPU has it: the same results, see [`crate::simd`].)
+    /// (The AVX2 copy when the CPU has it: the same results, see [`simd`].)
     pub fn compute(&mut self, cur: &Pyramid, prev: &Pyramid) {
         let (_, coarsest) = self.levels_for(cur.width, cur.height);
         self.compute_from(cur, prev, coarsest);

@@ -5,7 +5,6 @@
 
 use super::error::PerceptionError;
 use super::plane::Plane;
-use crate::simd;
 use sim::image::Encoding;
 
 /// Parses a ROS/LCM encoding string: `rgb8` or `bgr8`.
@@ -54,7 +53,7 @@ pub fn to_gray(
 /// are exact integers (the same fixed-point luma as [`to_gray`], which is linear: the box's
 /// 306 ΣR + 601 ΣG + 117 ΣB), scaled once: for shifts up to 3 the result is the exact mean of
 /// [`to_gray`]'s values, rounded once. `acc` is scratch. `shift` must be at most 8. (The AVX2
-/// copy when the CPU has it: the same results, see [`crate::simd`].)
+/// copy when the CPU has it: the same results, see [`simd`].)
 pub fn to_gray_box(
     data: &[u8],
     width: u32,

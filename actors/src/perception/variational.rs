@@ -38,7 +38,6 @@
 use super::error::PerceptionError;
 use super::params::VariationalParams;
 use super::plane::{bilinear, Plane};
-use crate::simd;
 
 /// A field split by colour: `[red, black]`, each `(h + 2)` padded rows of `half + 2`.
 type Split = [Vec<f32>; 2];
@@ -110,7 +109,7 @@ impl VariationalRefinement {
     }
 
     /// [`VariationalRefinement::refine`] without the checks (the caller guarantees them).
-    /// (The AVX2 copy when the CPU has it: the same results, see [`crate::simd`].)
+    /// (The AVX2 copy when the CPU has it: the same results, see [`simd`].)
     pub(crate) fn refine_unchecked(
         &mut self,
         params: &VariationalParams,

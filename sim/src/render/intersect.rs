@@ -120,7 +120,7 @@ impl Sphere {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn t(&self, d: V3) -> Option<f32> {
         let b = d.dot(self.c);
         let dd = d.norm2();
@@ -132,7 +132,7 @@ impl Sphere {
         (t > NEAR).then_some(t)
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn hit(&self, d: V3) -> Option<Hit> {
         let t = self.t(d)?;
         Some(Hit {
@@ -178,7 +178,7 @@ impl Axis {
     }
 
     /// The entry into the infinite cylinder: (t, axial coordinate y in units of baba).
-    #[inline]
+    #[inline(always)]
     fn side(&self, d: V3) -> Option<(f32, f32)> {
         let bard = self.ba.dot(d);
         let rdoa = -d.dot(self.a);
@@ -195,7 +195,7 @@ impl Axis {
         Some((t, self.baoa + t * bard))
     }
 
-    #[inline]
+    #[inline(always)]
     fn side_normal(&self, d: V3, t: f32, y: f32) -> V3 {
         let q = self.a + self.ba * (y / self.baba);
         (d * t - q) * (1.0 / self.r)
@@ -223,7 +223,7 @@ pub struct Capsule {
 }
 
 impl Capsule {
-    #[inline]
+    #[inline(always)]
     pub fn hit(&self, d: V3) -> Option<Hit> {
         let (t, y) = self.axis.side(d)?;
         if t > NEAR && y > 0.0 && y < self.axis.baba {
@@ -246,7 +246,7 @@ pub struct Cylinder {
 }
 
 impl Cylinder {
-    #[inline]
+    #[inline(always)]
     pub fn hit(&self, d: V3) -> Option<Hit> {
         let ax = &self.axis;
         let (t, y) = ax.side(d)?;
@@ -281,7 +281,7 @@ pub struct Cuboid {
 }
 
 impl Cuboid {
-    #[inline]
+    #[inline(always)]
     pub fn hit(&self, d: V3) -> Option<Hit> {
         let mut near = f32::NEG_INFINITY;
         let mut far = f32::INFINITY;
@@ -362,7 +362,7 @@ impl Geom {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn hit(&self, d: V3) -> Option<Hit> {
         match self {
             Geom::Sphere(s) => s.hit(d),

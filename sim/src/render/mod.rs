@@ -181,19 +181,21 @@ impl Renderer {
 
     /// Draws frame number `frame`, taken at time `t`, with the moving solids `dynamics`
     /// (beyond [`MAX_DYNAMIC`] they are ignored). Keep their order from frame to frame:
-    /// optical flow pairs solid k now with solid k in the previous frame.
+    /// optical flow pairs solid k now with solid k in the previous frame. The ray casting
+    /// and the camera's effects run in their AVX2 copy where the CPU has it ([`simd`]: the
+    /// same bytes).
     pub fn render(&mut self, dynamics: &[Primitive], frame: u64, t: f64) -> &Image {
+        self.prepare_all(dynamics);
+        simd::dispatch(
+            #[inline(always)]
+            || self.draw_and_develop(frame, t),
+        );
+        &self.image
+    }
+
+    /// The moving solids of this frame prepared in `current`, last frame's in `previous`.
+    fn prepare_all(&mut self, dynamics: &[Primitive]) {
         let dynamics = &dynamics[..dynamics.len().min(MAX_DYNAMIC)];
-        let w = self.cam.width;
-        let d = self.dirty;
-        if !d.is_empty() {
-            for y in d.y0..=d.y1 {
-                let (a, b) = (y * w + d.x0, y * w + d.x1 + 1);
-                self.clean[3 * a..3 * b].copy_from_slice(&self.background.colour[3 * a..3 * b]);
-                self.depth[a..b].copy_from_slice(&self.background.depth[a..b]);
-                self.id[a..b].fill(0);
-            }
-        }
         std::mem::swap(&mut self.current, &mut self.previous);
         self.has_previous = self.previous.len() == 2 * dynamics.len();
         self.current.clear();
@@ -207,6 +209,22 @@ impl Renderer {
                     &self.lights,
                     slot_id(k, view),
                 ));
+            }
+        }
+    }
+
+    /// What the solids touched last frame put back from the background, `current` drawn into
+    /// the clean picture, then flicker and noise from it into the frame.
+    #[inline(always)]
+    fn draw_and_develop(&mut self, frame: u64, t: f64) {
+        let w = self.cam.width;
+        let d = self.dirty;
+        if !d.is_empty() {
+            for y in d.y0..=d.y1 {
+                let (a, b) = (y * w + d.x0, y * w + d.x1 + 1);
+                self.clean[3 * a..3 * b].copy_from_slice(&self.background.colour[3 * a..3 * b]);
+                self.depth[a..b].copy_from_slice(&self.background.depth[a..b]);
+                self.id[a..b].fill(0);
             }
         }
         let (red, blue) = self.image.encoding.red_blue();
@@ -227,7 +245,6 @@ impl Renderer {
         self.dirty = dirty;
         self.post
             .apply(&self.clean, &mut self.image.data, 3 * w, frame, t);
-        &self.image
     }
 
     /// The last frame drawn.
@@ -295,6 +312,65 @@ impl Renderer {
                 out.dx[i] = x as f32 - px;
                 out.dy[i] = y as f32 - py;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::config::{SceneConfig, SceneKind};
+    use crate::world::Sim;
+
+    /// The AVX2 copy of the drawing and of the camera's effects gives the baseline copy's
+    /// frames, byte for byte: picture, depth and ids (with and without flicker: both of the
+    /// noise's loops).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_and_baseline_draw_the_same_bytes() {
+        if !simd::avx2() {
+            return;
+        }
+        for (kind, flicker) in [(SceneKind::Mirror, 0.0), (SceneKind::Human, 0.08)] {
+            let mut cfg = SceneConfig::new(kind, 7);
+            cfg.camera.flicker = flicker;
+            let sim = Sim::new(cfg).unwrap();
+            let (mut fast, mut base) = (sim.renderer().clone(), sim.renderer().clone());
+            let (mut world, _) = sim.into_parts();
+            let mut drawn = 0;
+            for _ in 0..12 {
+                loop {
+                    world.wave_command();
+                    if world.step().camera {
+                        break;
+                    }
+                }
+                let e = world.expose();
+                // SAFETY: AVX2 is present (checked above).
+                unsafe {
+                    simd::with_avx2(
+                        #[inline(always)]
+                        || {
+                            fast.prepare_all(&e.dynamics);
+                            fast.draw_and_develop(e.frame, e.t);
+                        },
+                    )
+                };
+                base.prepare_all(&e.dynamics);
+                base.draw_and_develop(e.frame, e.t);
+                assert_eq!(
+                    fast.image.data, base.image.data,
+                    "{kind:?} frame {}",
+                    e.frame
+                );
+                assert_eq!(fast.id, base.id);
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&fast.depth), bits(&base.depth));
+                drawn += fast.id.iter().filter(|&&i| i != 0).count();
+            }
+            assert!(
+                drawn > 1000,
+                "{kind:?}: the arm was hardly drawn ({drawn} px)"
+            );
         }
     }
 }

@@ -57,6 +57,7 @@ impl Post {
     }
 
     /// Writes `src` with gain and noise into `dst` (the same length; rows of `stride` bytes).
+    #[inline(always)]
     pub fn apply(&self, src: &[u8], dst: &mut [u8], stride: usize, frame: u64, t: f64) {
         let gain = (self.gain(frame, t) * 256.0).round() as i32;
         let noisy = self.sigma > 0.0 && self.table.len() >= TABLE + stride;

@@ -179,6 +179,7 @@ pub struct Target<'a> {
 }
 
 /// Draws `p`; returns the rectangle it was allowed to touch.
+#[inline(always)]
 pub fn draw(p: &Prepared, cam: &Camera32, t: &mut Target<'_>) -> Rect {
     let Some(g) = &p.geom else {
         return Rect::EMPTY;

@@ -13,7 +13,7 @@ pub const FILL: f32 = 0.3;
 /// The colour of a surface point: material at local point `local`, unit normal `n`, unit
 /// directions to the key and fill lights `lights`, ray direction `d` (camera to point),
 /// multiplied by `tint`.
-#[inline]
+#[inline(always)]
 pub fn shade(
     m: &Material,
     local: [f32; 3],
@@ -42,7 +42,7 @@ pub fn shade(
 }
 
 /// Clamps and rounds a colour to bytes.
-#[inline]
+#[inline(always)]
 pub fn to_bytes(c: [f32; 3]) -> [u8; 3] {
     c.map(|v| (v + 0.5).clamp(0.0, 255.0) as u8)
 }

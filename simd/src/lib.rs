@@ -1,5 +1,6 @@
 //! Run-time choice of the AVX2 copies of the hot loops. Each entry point (perception's DIS flow,
-//! variational refinement and grayscale box filter; the MDN's minibatch gradient) is compiled
+//! variational refinement and grayscale box filter; the MDN's minibatch gradient; the
+//! renderer's ray casting and camera noise) is compiled
 //! twice from the same `#[inline(always)]` body: for the baseline x86-64 (SSE2) and with AVX2
 //! enabled, where the compiler vectorises the same loops four or eight lanes wide. Both copies
 //! do the same IEEE-754 operations in the same order per element (Rust never fuses a multiply
@@ -26,7 +27,7 @@ pub fn avx2() -> bool {
 /// `body` must be an `#[inline(always)]` closure calling `#[inline(always)]` code, so that the
 /// whole of it is compiled into both copies.
 #[inline(always)]
-pub(crate) fn dispatch<R>(body: impl FnOnce() -> R) -> R {
+pub fn dispatch<R>(body: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
     if avx2() {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
@@ -35,10 +36,13 @@ pub(crate) fn dispatch<R>(body: impl FnOnce() -> R) -> R {
     body()
 }
 
-/// Runs `body` compiled with AVX2 (inlined here, as [`dispatch`] requires). Calling it needs
-/// `unsafe`: the CPU must support AVX2 ([`avx2`]).
+/// Runs `body` compiled with AVX2 (inlined here, as [`dispatch`] requires).
+///
+/// # Safety
+///
+/// The CPU must support AVX2 ([`avx2`]); elsewhere its instructions fault.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-pub(crate) fn with_avx2<R>(body: impl FnOnce() -> R) -> R {
+pub fn with_avx2<R>(body: impl FnOnce() -> R) -> R {
     body()
 }
