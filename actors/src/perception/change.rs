@@ -13,6 +13,10 @@ use super::plane::Plane;
 /// Marks the cells of `cur` and `prev` (same size) whose value changed by more than
 /// `threshold` grey levels, or that touch such a cell (8-neighbourhood). `out` gets one entry
 /// per cell, row-major; planes of different sizes mark nothing as changed.
+///
+/// Branch-free and in place: the cells that changed, then the dilation as two sweeps per axis
+/// (towards the end, each entry takes its predecessor, still as it was; then towards the start,
+/// each takes its successor, which holds both of theirs by then).
 pub fn changed_cells(cur: &Plane, prev: &Plane, threshold: f32, out: &mut Vec<bool>) {
     let (w, h) = (cur.width, cur.height);
     out.clear();
@@ -20,16 +24,27 @@ pub fn changed_cells(cur: &Plane, prev: &Plane, threshold: f32, out: &mut Vec<bo
     if (prev.width, prev.height) != (w, h) || cur.data.len() != w * h || prev.data.len() != w * h {
         return;
     }
-    for y in 0..h {
-        for x in 0..w {
-            let i = y * w + x;
-            if (cur.data[i] - prev.data[i]).abs() > threshold {
-                for yy in y.saturating_sub(1)..(y + 2).min(h) {
-                    for xx in x.saturating_sub(1)..(x + 2).min(w) {
-                        out[yy * w + xx] = true;
-                    }
-                }
-            }
+    for (o, (c, p)) in out.iter_mut().zip(cur.data.iter().zip(&prev.data)) {
+        *o = (c - p).abs() > threshold;
+    }
+    for line in out.chunks_exact_mut(w) {
+        for x in (1..w).rev() {
+            line[x] |= line[x - 1];
+        }
+        for x in 1..w {
+            line[x - 1] |= line[x];
+        }
+    }
+    for y in (1..h).rev() {
+        let (above, rest) = out.split_at_mut(y * w);
+        for (o, a) in rest[..w].iter_mut().zip(&above[(y - 1) * w..]) {
+            *o |= *a;
+        }
+    }
+    for y in 1..h {
+        let (above, rest) = out.split_at_mut(y * w);
+        for (a, o) in above[(y - 1) * w..].iter_mut().zip(&rest[..w]) {
+            *a |= *o;
         }
     }
 }
@@ -60,6 +75,31 @@ mod tests {
             .collect();
         let want: Vec<(usize, usize)> = (1..4).flat_map(|y| (2..5).map(move |x| (x, y))).collect();
         assert_eq!(marked, want);
+    }
+
+    /// The sweeps mark what the definition does: every cell within one cell of a change.
+    #[test]
+    fn the_sweeps_are_the_dilation_by_definition() {
+        for (w, h) in [(1, 1), (1, 7), (9, 1), (13, 8), (40, 30)] {
+            let prev = plane(w, h, |_, _| 0.0);
+            let cur = plane(w, h, |x, y| {
+                if (x * 31 + y * 17) % 11 == 0 {
+                    9.0
+                } else {
+                    0.0
+                }
+            });
+            let mut out = Vec::new();
+            changed_cells(&cur, &prev, 2.0, &mut out);
+            for y in 0..h {
+                for x in 0..w {
+                    let near = (y.saturating_sub(1)..(y + 2).min(h)).any(|yy| {
+                        (x.saturating_sub(1)..(x + 2).min(w)).any(|xx| cur.data[yy * w + xx] > 0.0)
+                    });
+                    assert_eq!(out[y * w + x], near, "{w}x{h} at ({x}, {y})");
+                }
+            }
+        }
     }
 
     #[test]

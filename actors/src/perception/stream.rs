@@ -44,6 +44,8 @@ pub struct Perception {
     mask: Vec<bool>,
     /// The flow at the mask's pixels, row by row.
     moving: Vec<(f32, f32)>,
+    /// The change gate at the pixels of one row of the flow's window.
+    gate: Vec<bool>,
     /// Cells of the finest flow level whose brightness changed ([`super::change`]).
     changed: Vec<bool>,
     components: Components,
@@ -67,6 +69,7 @@ impl Perception {
             dy: Vec::new(),
             mask: Vec::new(),
             moving: Vec::new(),
+            gate: Vec::new(),
             changed: Vec::new(),
             components: Components::default(),
             features: Features::default(),
@@ -254,22 +257,35 @@ impl Perception {
         let cells = &self.cur.levels[level];
         let (cw, ch) = (cells.width.max(1), cells.height.max(1));
         let gate = p.change_threshold > 0.0;
-        // One pass: the mask, and the moving pixels' flow for the mean and the histogram (in
-        // row-major order, as a pass over the mask would visit them).
+        // The change gate at the pixels of the window's columns (redone when the cell row
+        // changes).
+        let cols = window.cols.clone();
+        self.gate.clear();
+        self.gate.resize(cols.len(), true);
+        let mut gate_row = None;
+        // Per row, the mask in one branch-free pass, then the moving pixels' flow for the mean
+        // and the histogram (in row-major order, as a pass over the mask would visit them).
         self.moving.clear();
-        for y in window.rows.clone() {
-            let changed: &[bool] = match gate {
-                true => &self.changed[((y >> level).min(ch - 1) * cw)..][..cw],
-                false => &[],
-            };
-            for x in window.cols.clone() {
-                let i = y * w + x;
-                let (u, v) = (dx[i], dy[i]);
-                let moving = u * u + v * v > t2 && (!gate || changed[(x >> level).min(cw - 1)]);
-                self.mask[i] = moving;
-                if moving {
-                    self.moving.push((u, v));
+        for row in window.rows_of(w) {
+            let y = row.start / w;
+            let cy = (y >> level).min(ch - 1);
+            if gate && gate_row != Some(cy) {
+                let changed = &self.changed[cy * cw..][..cw];
+                for (g, x) in self.gate.iter_mut().zip(cols.clone()) {
+                    *g = changed[(x >> level).min(cw - 1)];
                 }
+                gate_row = Some(cy);
+            }
+            let (mask, u, v) = (&mut self.mask[row.clone()], &dx[row.clone()], &dy[row]);
+            let mut any = false;
+            for (((m, &u), &v), &g) in mask.iter_mut().zip(u).zip(v).zip(&self.gate) {
+                *m = (u * u + v * v > t2) & g;
+                any |= *m;
+            }
+            if any {
+                let flows = u.iter().zip(v).zip(mask.iter());
+                self.moving
+                    .extend(flows.filter(|(_, &m)| m).map(|((&u, &v), _)| (u, v)));
             }
         }
         let (mut su, mut sv) = (0.0f64, 0.0f64);
