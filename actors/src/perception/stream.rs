@@ -266,8 +266,8 @@ impl Perception {
         // Per row, the mask in one branch-free pass, then the moving pixels' flow for the mean
         // and the histogram (in row-major order, as a pass over the mask would visit them).
         self.moving.clear();
-        for row in window.rows_of(w) {
-            let y = row.start / w;
+        for y in window.rows.clone() {
+            let row = y * w + cols.start..y * w + cols.end;
             let cy = (y >> level).min(ch - 1);
             if gate && gate_row != Some(cy) {
                 let changed = &self.changed[cy * cw..][..cw];
