@@ -110,7 +110,11 @@ fn three_hosts_decide_and_the_hub_log_replays_bit_for_bit_on_one_machine() {
     // The mirror's camera and joints, replayed on this machine through a router on loopback
     // and fresh actors, as the workstation's and the robot's ran them.
     let endpoint = format!("tcp/127.0.0.1:{}", support::port());
-    let bus = format!("zenoh://{}", endpoint.trim_start_matches("tcp/"));
+    // Every frame is to arrive: frames wait when the link is busy instead of being dropped.
+    let bus = format!(
+        "zenoh://{}?frames=block",
+        endpoint.trim_start_matches("tcp/")
+    );
     let _router = Proc::selfother("router", &["router", "--listen", &endpoint], &[]);
     let replayed = d.join("replayed.lcm");
     support::replay_through_actors(&bus, &mirror.join("run.lcm"), &replayed, &live);

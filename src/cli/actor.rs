@@ -86,7 +86,8 @@ pub struct SimArgs {
     /// header.seq is the frame's (`SELF_EVIDENCE`: the whole pipeline has seen the frame).
     #[arg(long, value_name = "CHANNEL")]
     barrier: Option<String>,
-    /// How long to wait at the barrier before going on, ms.
+    /// How long to wait at the barrier before going on, ms (a tenth of it after a frame
+    /// went unanswered, until a frame is answered again).
     #[arg(long, default_value_t = 5000)]
     barrier_timeout_ms: u64,
     /// Before starting, wait (at most --start-timeout-ms) for an ACTOR_STATUS from each of

@@ -161,15 +161,6 @@ pub fn replay_through_actors(bus: &str, log: &Path, out: &Path, live: &[Vec<u8>]
         .map(|a| Proc::selfother(a, &["actor", a, "--bus", bus, "--heartbeat-ms", "200"], &[]))
         .collect();
     await_status(&*listener, &ACTORS);
-    let (tx, rx) = mpsc::channel();
-    let _count = listener
-        .subscribe_bytes(
-            "SELF_EVIDENCE",
-            Box::new(move |_, _| {
-                let _ = tx.send(());
-            }),
-        )
-        .unwrap();
     let log_arg = log.to_str().unwrap();
     let replay_args = [
         "replay",
@@ -187,13 +178,18 @@ pub fn replay_through_actors(bus: &str, log: &Path, out: &Path, live: &[Vec<u8>]
         "{}",
         replay.text()
     );
-    // Until every frame is answered (or nothing more comes for 10 s), then the recorder's
-    // share of it.
-    let mut answered = 0;
-    while answered < live.len() && rx.recv_timeout(Duration::from_secs(10)).is_ok() {
-        answered += 1 + rx.try_iter().count();
+    // Until the recorder has logged an answer to every frame (it flushes every 200 ms while
+    // idle), or nothing more has come for 10 s.
+    let mut logged_now = 0;
+    let mut last_progress = std::time::Instant::now();
+    while logged_now < live.len() && last_progress.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(100));
+        let n = logged(out, "SELF_EVIDENCE").len();
+        if n > logged_now {
+            logged_now = n;
+            last_progress = std::time::Instant::now();
+        }
     }
-    std::thread::sleep(Duration::from_millis(500));
     for a in &mut actors {
         assert!(a.interrupt().success(), "{}:\n{}", a.name, a.text());
     }

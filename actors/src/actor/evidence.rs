@@ -27,8 +27,11 @@ use crate::forward_model::Mdn;
 
 /// Frames held while the forward model trains (10 s at 30 Hz).
 pub const MAX_HELD_FRAMES: usize = 300;
-/// Unpaired beliefs or contingencies kept for the join.
-const MAX_UNPAIRED: usize = 64;
+/// Unpaired beliefs or contingencies kept for the join: more than the inference actor holds
+/// back ([`super::inference::MAX_HELD_FRAMES`]), so that when it steps a frame that late (a
+/// lost answer) the frame's contingency is still here to pair with, and the answer lets it
+/// catch up.
+const MAX_UNPAIRED: usize = 2 * super::inference::MAX_HELD_FRAMES;
 
 /// A training on its way: the request and the frame it came from.
 struct Pending {
@@ -508,6 +511,32 @@ mod tests {
                 .collect(),
             ..Default::default()
         }
+    }
+
+    #[test]
+    fn a_belief_as_late_as_inference_may_step_it_still_finds_its_contingency() {
+        let mut n = EvidenceNode::new(EvidenceConfig::default()).unwrap();
+        let mut out = Outbox::new(EvidenceNode::OUTPUTS);
+        let late = super::super::inference::MAX_HELD_FRAMES as i64;
+        for seq in 0..=late {
+            let mut c = tracks(&[[0.5, 0.5]], true);
+            c.num_tracks = 1;
+            c.header.seq = seq;
+            n.handle(CONTINGENCY, &c.encode().unwrap(), &mut out)
+                .unwrap();
+        }
+        assert!(out.messages().is_empty());
+        let mut b = Belief::default();
+        b.header.seq = 0;
+        // This belief is empty: rejected, but answered all the same.
+        let _ = n.handle(BELIEF, &b.encode().unwrap(), &mut out);
+        let answers: Vec<i64> = out
+            .messages()
+            .iter()
+            .filter(|(c, _)| *c == SELF_EVIDENCE)
+            .map(|(_, d)| SelfEvidence::decode(d).unwrap().header.seq)
+            .collect();
+        assert_eq!(answers, [0]);
     }
 
     #[test]

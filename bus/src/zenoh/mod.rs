@@ -34,7 +34,7 @@ use std::time::{Duration, Instant};
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::Wait;
 
-pub use self::qos::ChannelQos;
+pub use self::qos::{ChannelQos, FrameCongestion};
 pub use self::router::Router;
 pub use self::url::{Mode, ZenohUrl};
 use crate::handler::{subscribe_through_any, AnyHandler};
@@ -69,6 +69,7 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 pub struct ZenohBus {
     url: String,
     prefix: String,
+    frames: FrameCongestion,
     session: Option<zenoh::Session>,
     publishers: Mutex<HashMap<String, Arc<Publisher<'static>>>>,
     queue: Mutex<mpsc::Sender<Job>>,
@@ -131,6 +132,7 @@ impl ZenohBus {
         Ok(Self {
             url: url.to_owned(),
             prefix: zurl.key_prefix(),
+            frames: zurl.frames,
             delivery_thread: delivery.thread().id(),
             session: Some(session),
             publishers: Mutex::default(),
@@ -154,7 +156,7 @@ impl ZenohBus {
         let publisher = self
             .session()?
             .declare_publisher(key)
-            .congestion_control(qos.congestion_control())
+            .congestion_control(qos.congestion_control(self.frames))
             .priority(qos.priority())
             .express(qos.express())
             .wait()

@@ -11,8 +11,20 @@
 //! timeout) and is sent ahead of frames; a camera frame that finds the link's queue full is
 //! dropped by Zenoh at the publisher instead of delaying the rest, so the newest frame that
 //! fits goes out (perception, with `--frames newest`, skips to the newest frame it has).
+//! A bus opened with `frames=block` ([`FrameCongestion::Block`]) makes its frames wait
+//! instead: for a replay or an experiment, where every frame is to arrive.
 
 use zenoh::qos::{CongestionControl, Priority};
+
+/// What a camera frame does when the link's queue is full (the URL's `frames=drop|block`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FrameCongestion {
+    /// Dropped at the publisher: the newest frame that fits goes out (a live robot).
+    #[default]
+    Drop,
+    /// Waits for room like any data message: every frame arrives (a replay, an experiment).
+    Block,
+}
 
 /// How a channel's messages travel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,11 +49,13 @@ impl ChannelQos {
         }
     }
 
-    /// What Zenoh does when the link's queue is full.
-    pub fn congestion_control(self) -> CongestionControl {
-        match self {
-            Self::Frame => CongestionControl::Drop,
-            Self::Command | Self::Data => CongestionControl::Block,
+    /// What Zenoh does when the link's queue is full, camera frames as `frames` says.
+    pub fn congestion_control(self, frames: FrameCongestion) -> CongestionControl {
+        match (self, frames) {
+            (Self::Frame, FrameCongestion::Drop) => CongestionControl::Drop,
+            (Self::Frame, FrameCongestion::Block) | (Self::Command | Self::Data, _) => {
+                CongestionControl::Block
+            }
         }
     }
 
@@ -77,12 +91,17 @@ mod tests {
         ] {
             assert_eq!(ChannelQos::of(data), ChannelQos::Data, "{data}");
         }
+        let drop = FrameCongestion::Drop;
         assert_eq!(
-            ChannelQos::Frame.congestion_control(),
+            ChannelQos::Frame.congestion_control(drop),
             CongestionControl::Drop
         );
         assert_eq!(
-            ChannelQos::Command.congestion_control(),
+            ChannelQos::Frame.congestion_control(FrameCongestion::Block),
+            CongestionControl::Block
+        );
+        assert_eq!(
+            ChannelQos::Command.congestion_control(drop),
             CongestionControl::Block
         );
         // Zenoh serves lower numbers first.

@@ -7,17 +7,20 @@
 //! zenoh://?mode=client&connect=tcp/HOST:7447&connect=tcp/HOST2:7447
 //! zenoh://?mode=peer&listen=tcp/0.0.0.0:7447 a peer others connect to
 //! zenoh://?config=FILE.json5&robot=tiago-2   everything from a Zenoh config file, another robot
+//! zenoh://127.0.0.1:7447?frames=block        camera frames wait under congestion (replays)
 //! ```
 //!
 //! Query options: `mode` (`client` | `peer` | `router`; `client` unless something is to be
 //! listened on), `connect` and `listen` (Zenoh endpoints, repeatable or comma-separated),
 //! `config` (a Zenoh JSON5 file read first; the URL's options override it), `robot` (the
 //! key's robot name, [`DEFAULT_ROBOT`] by default) and `scouting=multicast` (Zenoh's multicast
-//! discovery, off unless asked). A client given nowhere to connect connects to
+//! discovery, off unless asked) and `frames` (`drop`, the default, or `block`: what this bus's
+//! camera frames do when the link's queue is full, [`FrameCongestion`]). A client given nowhere to connect connects to
 //! [`DEFAULT_ROUTER`], where `selfother router` listens by default.
 
 use std::path::{Path, PathBuf};
 
+use super::qos::FrameCongestion;
 use crate::BusError;
 
 /// The robot name in keys when the URL gives none.
@@ -72,6 +75,8 @@ pub struct ZenohUrl {
     pub robot: String,
     /// Whether Zenoh's multicast scouting is on.
     pub multicast_scouting: bool,
+    /// What this bus's camera frames do when the link's queue is full.
+    pub frames: FrameCongestion,
 }
 
 fn bad(url: &str, reason: &str) -> BusError {
@@ -109,6 +114,7 @@ impl ZenohUrl {
         let mut config = None;
         let mut robot = DEFAULT_ROBOT.to_owned();
         let mut multicast_scouting = false;
+        let mut frames = FrameCongestion::default();
         if !target.is_empty() {
             // `zenoh://HOST:PORT` (tcp) or `zenoh://tls/HOST:PORT`.
             let endpoint = if target.contains('/') {
@@ -155,12 +161,17 @@ impl ZenohUrl {
                     "off" => multicast_scouting = false,
                     _ => return Err(bad(url, "scouting must be multicast or off")),
                 },
+                "frames" => match value {
+                    "drop" => frames = FrameCongestion::Drop,
+                    "block" => frames = FrameCongestion::Block,
+                    _ => return Err(bad(url, "frames must be drop or block")),
+                },
                 _ => {
                     return Err(bad(
                         url,
                         &format!(
                             "unknown option '{key}' (zenoh URLs take mode, connect, listen, \
-                             config, robot, scouting)"
+                             config, robot, scouting, frames)"
                         ),
                     ))
                 }
@@ -187,6 +198,7 @@ impl ZenohUrl {
             config,
             robot,
             multicast_scouting,
+            frames,
         })
     }
 
@@ -200,6 +212,7 @@ impl ZenohUrl {
             config: config.map(Path::to_path_buf),
             robot: DEFAULT_ROBOT.to_owned(),
             multicast_scouting: false,
+            frames: FrameCongestion::default(),
         }
     }
 
@@ -273,6 +286,7 @@ mod tests {
         assert_eq!(u.mode, Mode::Client);
         assert_eq!(u.connect, [DEFAULT_ROUTER]);
         assert!(u.listen.is_empty() && !u.multicast_scouting);
+        assert_eq!(u.frames, FrameCongestion::Drop);
         assert_eq!(u.key_prefix(), "selfother/tiago");
     }
 
@@ -284,6 +298,8 @@ mod tests {
             (Mode::Client, &["tcp/198.18.0.1:7447".to_owned()][..])
         );
         assert_eq!(u.key_prefix(), "selfother/tiago-2");
+        let u = parse("127.0.0.1:7447?frames=block").unwrap();
+        assert_eq!(u.frames, FrameCongestion::Block);
         let u = parse("tls/hub:7447?config=/etc/z.json5").unwrap();
         assert_eq!(u.connect, ["tls/hub:7447"]);
         assert_eq!(u.config, Some(PathBuf::from("/etc/z.json5")));
@@ -304,6 +320,7 @@ mod tests {
             ("?connect=udp/a:1", "not tcp/HOST:PORT"),
             ("?connect=tcp/nohost", "not tcp/HOST:PORT"),
             ("?robot=a/b", "robot must be"),
+            ("?frames=some", "frames must be drop or block"),
             (
                 "?mode=client&listen=tcp/0.0.0.0:1",
                 "a client does not listen",

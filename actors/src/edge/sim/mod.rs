@@ -17,7 +17,10 @@
 //! n the simulator waits until a message with `header.seq` ≥ n arrives on the barrier channel
 //! (`SELF_EVIDENCE`, the last stage), so every stage sees frame n before the world moves on,
 //! however long a stage takes (training the forward model). A barrier that does not open in
-//! time is counted and the run goes on.
+//! time is counted and the run goes on; until a frame is answered again the next frames are
+//! waited for a tenth as long ([`Barrier::wait`]): a message lost on the way (a router that
+//! restarted) leaves a stage waiting for it, and that stage steps on without it only once its
+//! bounded queue is full, which takes as many frames as the queue holds.
 //!
 //! The camera develops frames on a thread of its own ([`darkroom`]). With
 //! `camera.latency_frames` = L, frame n is published when frame n+L is taken, stamped with
@@ -97,6 +100,18 @@ pub struct Barrier {
     pub timeout: std::time::Duration,
 }
 
+impl Barrier {
+    /// How long to wait for the answer to a frame: `timeout`, or a tenth of it while
+    /// `behind` (the last frame waited for went unanswered).
+    pub fn wait(&self, behind: bool) -> std::time::Duration {
+        if behind {
+            self.timeout / 10
+        } else {
+            self.timeout
+        }
+    }
+}
+
 /// Why the node stopped early.
 #[derive(Debug, thiserror::Error)]
 pub enum SimNodeError {
@@ -163,6 +178,8 @@ struct Node<'a> {
     commands: Receiver<JointVelocityCmd>,
     /// `header.seq` of each message on the barrier channel.
     answers: Receiver<i64>,
+    /// The last frame waited for went unanswered ([`Barrier::wait`]).
+    behind: bool,
     /// The first verdict on `SELF_EVIDENCE`, watched with `stop_after_verdict`.
     verdict: Option<FirstVerdict>,
     stats: Arc<ChannelStats>,
@@ -217,6 +234,7 @@ pub fn run(
         config,
         commands,
         answers,
+        behind: false,
         verdict,
         stats,
         report: SimNodeReport::default(),
@@ -350,13 +368,18 @@ impl Node<'_> {
         if !matches!(self.config.clock, ClockMode::LockStep { .. }) {
             return;
         }
-        let deadline = Instant::now() + barrier.timeout;
+        let wait = barrier.wait(self.behind);
+        let deadline = Instant::now() + wait;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
             match self.answers.recv_timeout(left) {
-                Ok(seq) if seq >= frame => return,
+                Ok(seq) if seq >= frame => {
+                    self.behind = false;
+                    return;
+                }
                 Ok(_) => {}
                 Err(_) => {
+                    self.behind = true;
                     self.report.barrier_missing += 1;
                     let n = self.report.barrier_missing;
                     if n.is_power_of_two() {
@@ -365,7 +388,7 @@ impl Node<'_> {
                             missing = n,
                             "no {} for this frame within {:?}; going on",
                             barrier.channel,
-                            barrier.timeout
+                            wait
                         );
                     }
                     return;
@@ -492,5 +515,21 @@ impl Node<'_> {
     fn finish(mut self) -> SimNodeReport {
         self.report.decode_errors = self.stats.counters(ARM_VELOCITY_CMD).decode_errors;
         self.report
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn behind_the_barrier_waits_a_tenth_as_long() {
+        let b = Barrier {
+            channel: "SELF_EVIDENCE".into(),
+            timeout: Duration::from_secs(5),
+        };
+        assert_eq!(b.wait(false), Duration::from_secs(5));
+        assert_eq!(b.wait(true), Duration::from_millis(500));
     }
 }
