@@ -244,6 +244,9 @@ pub struct TrialOutcome {
     pub sim: SimNodeReport,
     /// Every actor's status at the end (counters).
     pub statuses: Vec<ActorStatus>,
+    /// The in-process bus's time spent delivering, s ([`InprocBus::delivery_time`]); `None`
+    /// on another bus.
+    pub bus_delivery_s: Option<f64>,
 }
 
 impl TrialOutcome {
@@ -283,17 +286,17 @@ fn await_last_command(answered: &(Mutex<i64>, Condvar), last: i64, timeout: Dura
 }
 
 /// Runs one trial in this process; `tap`, if given, sees every message on the bus (on the
-/// bus's delivery thread: keep it quick). Returns when the verdict is in (plus the tail) or
+/// thread that delivers it: keep it quick). Returns when the verdict is in (plus the tail) or
 /// the maximum duration has passed.
 pub fn run_trial(
     spec: &TrialSpec,
     tap: Option<BytesHandler>,
 ) -> Result<TrialOutcome, PipelineError> {
     // A fresh in-process bus per trial (trials may run side by side), or the URL's.
-    let bus: Arc<dyn Bus> = if spec.bus == "inproc" {
-        InprocBus::new("inproc")
-    } else {
-        bus::open(&spec.bus)?
+    let inproc = (spec.bus == "inproc").then(|| InprocBus::new("inproc"));
+    let bus: Arc<dyn Bus> = match &inproc {
+        Some(b) => Arc::clone(b) as Arc<dyn Bus>,
+        None => bus::open(&spec.bus)?,
     };
     let (started_tx, started_rx) = mpsc::channel();
     let actor_bus = Arc::clone(&bus);
@@ -382,5 +385,6 @@ pub fn run_trial(
         wall_s,
         sim,
         statuses,
+        bus_delivery_s: inproc.map(|b| b.delivery_time().as_secs_f64()),
     })
 }

@@ -1,7 +1,7 @@
 //! Delivery into actix actors.
 //!
-//! Bus handlers run on the bus's own thread (the in-process delivery thread, the LCM handle
-//! thread); they hand each decoded message to the actor's mailbox with
+//! Bus handlers run on the thread that delivers (the in-process bus's publisher, the LCM
+//! handle thread, Zenoh's delivery thread); they hand each decoded message to the actor's mailbox with
 //! `Recipient::do_send`, which never blocks. So an actor's runtime (actix runs each Arbiter on
 //! a current-thread tokio runtime) never waits on bus I/O.
 

@@ -1,13 +1,19 @@
 //! The in-process bus: no system package, the default.
 //!
-//! Publishing enqueues; one delivery thread per bus calls the matching handlers in publish
-//! order. Handlers may publish (no re-entrancy: they only enqueue). Messages are delivered in
-//! the order they were published, so a single-threaded run is deterministic.
+//! Publishing enqueues and, unless a delivery is under way already, delivers: the publishing
+//! thread calls the matching handlers itself, for its message and for every one published
+//! meanwhile, oldest first. One delivery runs at a time, so handlers are called one at a time
+//! and in publish order, as a delivery thread would call them, and a single-threaded run is
+//! deterministic; but no thread has to be woken per message (a message in a lock-step frame
+//! crosses the bus in a function call, not two context switches). Handlers may publish and
+//! subscribe: that is queued and done by the same delivery once the handler returns. A
+//! handler that panics is logged and unsubscribed; the others go on.
 
-use std::collections::HashMap;
-use std::sync::mpsc;
-use std::sync::{Arc, Mutex, OnceLock, Weak};
-use std::thread;
+use std::collections::{HashMap, VecDeque};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock, PoisonError, Weak};
+use std::time::{Duration, Instant};
 
 use crate::{Bus, BusError, ChannelPattern, Handler, Received, Subscription};
 
@@ -23,11 +29,87 @@ enum Job {
     Unsubscribe(u64),
 }
 
+/// What is waiting, and whether some thread is delivering it.
+#[derive(Default)]
+struct Queue {
+    jobs: VecDeque<Job>,
+    delivering: bool,
+}
+
+#[derive(Default)]
+struct Shared {
+    queue: Mutex<Queue>,
+    /// Only the delivering thread locks it.
+    subscribers: Mutex<Vec<Subscriber>>,
+    /// Wall time spent delivering, ns.
+    busy_ns: AtomicU64,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+impl Shared {
+    /// Queues `job`; delivers it and what else is queued, unless a delivery is under way.
+    fn submit(&self, job: Job) {
+        {
+            let mut queue = lock(&self.queue);
+            queue.jobs.push_back(job);
+            if queue.delivering {
+                return;
+            }
+            queue.delivering = true;
+        }
+        let started = Instant::now();
+        let mut subscribers = lock(&self.subscribers);
+        loop {
+            let job = {
+                let mut queue = lock(&self.queue);
+                match queue.jobs.pop_front() {
+                    Some(job) => job,
+                    None => {
+                        queue.delivering = false;
+                        break;
+                    }
+                }
+            };
+            match job {
+                Job::Subscribe(s) => subscribers.push(*s),
+                Job::Unsubscribe(id) => subscribers.retain(|s| s.id != id),
+                Job::Deliver(msg) => deliver(&mut subscribers, &msg),
+            }
+        }
+        let ns = u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.busy_ns.fetch_add(ns, Ordering::Relaxed);
+    }
+}
+
+/// Calls every handler whose pattern matches `msg`; one that panics is dropped.
+fn deliver(subscribers: &mut Vec<Subscriber>, msg: &Received) {
+    let mut panicked = Vec::new();
+    for s in subscribers.iter_mut() {
+        if s.pattern.matches(&msg.channel) {
+            // A handler's state is its own: after a panic it is dropped, never called again.
+            if catch_unwind(AssertUnwindSafe(|| (s.handler)(msg))).is_err() {
+                panicked.push(s.id);
+            }
+        }
+    }
+    if !panicked.is_empty() {
+        tracing::error!(
+            channel = &*msg.channel,
+            "{} handler(s) panicked on a message of this channel; unsubscribed",
+            panicked.len()
+        );
+        subscribers.retain(|s| !panicked.contains(&s.id));
+    }
+}
+
 /// The in-process bus. Open it with [`crate::open`]`("inproc")` or [`InprocBus::named`].
 pub struct InprocBus {
     url: String,
-    queue: Mutex<mpsc::Sender<Job>>,
-    next_id: std::sync::atomic::AtomicU64,
+    shared: Arc<Shared>,
+    next_id: AtomicU64,
 }
 
 fn registry() -> &'static Mutex<HashMap<String, Weak<InprocBus>>> {
@@ -38,22 +120,17 @@ fn registry() -> &'static Mutex<HashMap<String, Weak<InprocBus>>> {
 impl InprocBus {
     /// A new, private in-process bus.
     pub fn new(url: &str) -> Arc<Self> {
-        let (tx, rx) = mpsc::channel::<Job>();
-        thread::Builder::new()
-            .name("inproc-bus".into())
-            .spawn(move || deliver(rx))
-            .expect("spawning the in-process bus thread");
         Arc::new(Self {
             url: url.to_owned(),
-            queue: Mutex::new(tx),
-            next_id: Default::default(),
+            shared: Arc::default(),
+            next_id: AtomicU64::new(0),
         })
     }
 
     /// The in-process bus called `name` (`""` is the default one): every `open` of
     /// `inproc://NAME` in this process while it is alive returns the same bus.
     pub fn named(name: &str) -> Arc<dyn Bus> {
-        let mut reg = registry().lock().unwrap_or_else(|p| p.into_inner());
+        let mut reg = lock(registry());
         reg.retain(|_, bus| bus.strong_count() > 0);
         if let Some(bus) = reg.get(name).and_then(Weak::upgrade) {
             return bus;
@@ -68,29 +145,10 @@ impl InprocBus {
         bus
     }
 
-    fn send(&self, job: Job) -> Result<(), BusError> {
-        self.queue
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .send(job)
-            .map_err(|_| BusError::Closed)
-    }
-}
-
-fn deliver(rx: mpsc::Receiver<Job>) {
-    let mut subscribers: Vec<Box<Subscriber>> = Vec::new();
-    for job in rx {
-        match job {
-            Job::Subscribe(s) => subscribers.push(s),
-            Job::Unsubscribe(id) => subscribers.retain(|s| s.id != id),
-            Job::Deliver(msg) => {
-                for s in subscribers.iter_mut() {
-                    if s.pattern.matches(&msg.channel) {
-                        (s.handler)(&msg);
-                    }
-                }
-            }
-        }
+    /// Wall time spent delivering messages so far, by whichever threads published them: the
+    /// bus's own cost (matching patterns, calling handlers, and what the handlers do).
+    pub fn delivery_time(&self) -> Duration {
+        Duration::from_nanos(self.shared.busy_ns.load(Ordering::Relaxed))
     }
 }
 
@@ -100,26 +158,27 @@ impl Bus for InprocBus {
     }
 
     fn publish_owned(&self, channel: &str, data: Vec<u8>) -> Result<(), BusError> {
-        self.send(Job::Deliver(Received {
+        self.shared.submit(Job::Deliver(Received {
             channel: channel.into(),
             data: data.into(),
-        }))
+        }));
+        Ok(())
     }
 
     fn subscribe(&self, pattern: &str, handler: Handler) -> Result<Subscription, BusError> {
         let pattern = ChannelPattern::new(pattern)?;
-        let id = self
-            .next_id
-            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        self.send(Job::Subscribe(Box::new(Subscriber {
+        let id = self.next_id.fetch_add(1, Ordering::Relaxed);
+        self.shared.submit(Job::Subscribe(Box::new(Subscriber {
             id,
             pattern,
             handler,
-        })))?;
-        let queue = self.queue.lock().unwrap_or_else(|p| p.into_inner()).clone();
+        })));
+        let shared = Arc::downgrade(&self.shared);
         Ok(Subscription::new(move || {
             // The bus may already be gone; then there is nothing to unsubscribe from.
-            let _ = queue.send(Job::Unsubscribe(id));
+            if let Some(shared) = shared.upgrade() {
+                shared.submit(Job::Unsubscribe(id));
+            }
         }))
     }
 
@@ -154,6 +213,43 @@ mod tests {
         let (_p, rx) = collect(&*bus, "PONG");
         bus.publish("PING", b"hi").unwrap();
         assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"hi");
+    }
+
+    #[test]
+    fn what_a_handler_publishes_comes_after_what_was_published_before() {
+        let bus = InprocBus::new("inproc");
+        let echo = Arc::clone(&bus);
+        let _sub = bus
+            .subscribe(
+                "A",
+                Box::new(move |m: &Received| {
+                    echo.publish("B", &m.data).unwrap();
+                }),
+            )
+            .unwrap();
+        let (_all, rx) = collect(&*bus, ".*");
+        bus.publish("A", b"1").unwrap();
+        bus.publish("A", b"2").unwrap();
+        let got: Vec<(String, Vec<u8>)> = (0..4).map(|_| rx.recv_timeout(WAIT).unwrap()).collect();
+        let got: Vec<(&str, &[u8])> = got.iter().map(|(c, d)| (&c[..], &d[..])).collect();
+        assert_eq!(
+            got,
+            [("A", &b"1"[..]), ("B", b"1"), ("A", b"2"), ("B", b"2")]
+        );
+    }
+
+    #[test]
+    fn a_handler_that_panics_is_dropped_and_the_others_go_on() {
+        let bus = InprocBus::new("inproc");
+        let _bad = bus
+            .subscribe("C", Box::new(|_: &Received| panic!("a broken handler")))
+            .unwrap();
+        let (_good, rx) = collect(&*bus, "C");
+        bus.publish("C", b"x").unwrap();
+        bus.publish("C", b"y").unwrap();
+        assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"x");
+        assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"y");
+        assert!(bus.delivery_time() > Duration::ZERO);
     }
 
     #[test]

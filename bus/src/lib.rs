@@ -52,14 +52,15 @@ pub struct Received {
     pub data: Bytes,
 }
 
-/// A subscriber's callback. It runs on the bus's delivery thread: keep it short, hand work on
+/// A subscriber's callback. It runs on the thread that delivers (the in-process bus: the
+/// publisher's; LCM, Zenoh: the bus's own): keep it short, hand work on
 /// (an actix `do_send`, a channel send) rather than doing it there.
 pub type Handler = Box<dyn FnMut(&Received) + Send + 'static>;
 
 /// A subscriber's callback that borrows the payload (channel, bytes) instead of receiving an
 /// owned [`Received`]: a backend that holds the bytes in its own buffer (LCM) hands them over
 /// without copying. The slice is valid only during the call; copy what must outlive it. It
-/// runs on the bus's delivery thread, like a [`Handler`].
+/// runs where a [`Handler`] runs.
 pub type BytesHandler = Box<dyn FnMut(&Arc<str>, &[u8]) + Send + 'static>;
 
 /// A bus: publish bytes, subscribe to channels. Shared between threads as `Arc<dyn Bus>`.

@@ -152,6 +152,7 @@ pub fn from_log(log: &Path, wall_s: f64) -> anyhow::Result<(Collector, TrialOutc
             ..Default::default()
         },
         statuses,
+        bus_delivery_s: None,
     };
     Ok((collector, outcome))
 }

@@ -1,8 +1,8 @@
 //! `selfother bench pipeline`: the whole in-process pipeline in lock-step (issue 13's speed
 //! goals): sim seconds per wall second of a trial (goal ≥ 30x), frames per second through
 //! every actor, the CPU time the trial took (all its threads: it overlaps the simulator's
-//! camera with the actors), the in-process bus's share of the trial (its delivery thread's
-//! CPU time over the wall time, goal < 5 %), the process's resident memory sampled along the
+//! camera with the actors), the in-process bus's share of the trial (the time its publishers
+//! spent delivering, [`bus::InprocBus::delivery_time`], over the wall time, goal < 5 %), the process's resident memory sampled along the
 //! trial (flat, not growing per frame, goal ≤ 64 MiB) and the paper suite's wall time
 //! estimated from the trials run (goal ≤ 3 min with 2 jobs).
 
@@ -25,21 +25,6 @@ pub struct Args {
     /// camera draws the next frame while the actors work on the last (default: the scenes', 0).
     #[arg(long, value_name = "FRAMES")]
     camera_latency: Option<u32>,
-}
-
-/// CPU time this thread has run, s (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`: one system call
-/// and no file to open, so the tap that reads it once a frame adds little to what it measures).
-fn thread_cpu_s() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec for the call's duration, and
-    // CLOCK_THREAD_CPUTIME_ID is a clock every Linux has; on failure `ts` is not read.
-    if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } != 0 {
-        return f64::NAN;
-    }
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
 /// CPU time of this process, every thread's, living or ended, s (`/proc/self/stat`: utime
@@ -80,7 +65,7 @@ struct Measured {
     frames: u64,
     /// CPU time of the trial, every thread, s.
     cpu_s: f64,
-    /// CPU time of the bus's delivery thread, s.
+    /// Time spent delivering on the bus, s.
     bus_s: f64,
     verdict: &'static str,
     /// RSS at 25 %, 50 %, 75 % and the end of the trial's frames, MiB.
@@ -101,14 +86,12 @@ fn measure(
     config.validate()?;
     let spec = TrialSpec::new(config, seed, contingency.clone());
     let samples = Arc::new(Mutex::new(Vec::new()));
-    let bus_cpu = Arc::new(Mutex::new(0.0));
     let tap = {
-        let (samples, bus_cpu) = (Arc::clone(&samples), Arc::clone(&bus_cpu));
-        // The tap runs on the bus's delivery thread: its CPU time is the bus's.
+        let samples = Arc::clone(&samples);
+        // Resident memory once a second of frames.
         Box::new(move |channel: &Arc<str>, data: &[u8]| {
             if &**channel == actors::channels::SELF_EVIDENCE {
                 if let Some((_, seq)) = lcmtypes::peek_header(data) {
-                    *bus_cpu.lock().unwrap_or_else(|p| p.into_inner()) = thread_cpu_s();
                     if seq % 30 == 0 {
                         samples
                             .lock()
@@ -122,7 +105,7 @@ fn measure(
     let cpu_before = process_cpu_s();
     let out = run_trial(&spec, Some(tap))?;
     let cpu_s = process_cpu_s() - cpu_before;
-    let bus_s = *bus_cpu.lock().unwrap_or_else(|p| p.into_inner());
+    let bus_s = out.bus_delivery_s.unwrap_or(f64::NAN);
     let rss = samples.lock().unwrap_or_else(|p| p.into_inner()).clone();
     let pick = |q: f64| {
         rss.get(((rss.len() as f64 * q) as usize).min(rss.len().saturating_sub(1)))

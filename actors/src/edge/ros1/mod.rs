@@ -12,7 +12,7 @@ pub mod msgs;
 pub mod names;
 
 /// The tokio runtime roslibrust runs on: two workers of its own, apart from the actors' actix
-/// threads and the bus's delivery threads.
+/// threads and the buses' delivery threads.
 fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
