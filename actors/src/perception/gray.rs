@@ -89,28 +89,68 @@ fn to_gray_box_impl(
     acc.resize(used, 0);
     // 1 / (1024 s²), a power of two: exact.
     let scale = 1.0 / (1024.0 * (s * s) as f32);
-    let (r, b) = encoding.red_blue();
+    let weights = luma_weights(encoding);
     for oy in 0..oh {
-        acc.fill(0);
-        // The box's rows, byte by byte (channels still interleaved).
-        for iy in oy * s..(oy + 1) * s {
-            for (a, &v) in acc.iter_mut().zip(&data[3 * iy * w..][..used]) {
-                *a += u16::from(v);
+        // The box's rows, byte by byte (channels still interleaved): the first one sets.
+        let mut rows = (oy * s..(oy + 1) * s).map(|iy| &data[3 * iy * w..][..used]);
+        if s >= 2 {
+            // Two rows a pass: half the passes over `acc`.
+            let (r0, r1) = (rows.next().expect("row"), rows.next().expect("row"));
+            for ((a, &u), &v) in acc.iter_mut().zip(r0).zip(r1) {
+                *a = u16::from(u) + u16::from(v);
+            }
+            while let (Some(r0), Some(r1)) = (rows.next(), rows.next()) {
+                for ((a, &u), &v) in acc.iter_mut().zip(r0).zip(r1) {
+                    *a += u16::from(u) + u16::from(v);
+                }
+            }
+        } else {
+            for (a, &v) in acc.iter_mut().zip(rows.next().expect("row")) {
+                *a = u16::from(v);
             }
         }
         let o = &mut out.data[oy * ow..][..ow];
-        for (v, block) in o.iter_mut().zip(acc.chunks_exact(3 * s)) {
-            let mut sum = [0u32; 3];
-            for px in block.chunks_exact(3) {
-                for (t, &c) in sum.iter_mut().zip(px) {
-                    *t += u32::from(c);
+        // A box's luma is its sums weighted by channel: fixed-length dot products for the
+        // usual box sizes, which the compiler vectorises.
+        match s {
+            1 => box_luma::<3>(acc, o, &weights, scale),
+            2 => box_luma::<6>(acc, o, &weights, scale),
+            4 => box_luma::<12>(acc, o, &weights, scale),
+            8 => box_luma::<24>(acc, o, &weights, scale),
+            _ => {
+                for (v, block) in o.iter_mut().zip(acc.chunks_exact(3 * s)) {
+                    let y: u32 = block
+                        .iter()
+                        .zip(weights.iter().cycle())
+                        .map(|(&a, &w)| u32::from(a) * w)
+                        .sum();
+                    *v = y as f32 * scale;
                 }
             }
-            let y = 306 * sum[r] + 601 * sum[1] + 117 * sum[b];
-            *v = y as f32 * scale;
         }
     }
     Ok(())
+}
+
+/// The fixed-point luma weights of a pixel's three bytes in `encoding`'s order.
+fn luma_weights(encoding: Encoding) -> [u32; 3] {
+    let (r, b) = encoding.red_blue();
+    let mut w = [601; 3];
+    w[r] = 306;
+    w[b] = 117;
+    w
+}
+
+/// `out[i]` = the weighted sum of the `N` (3 per pixel) box sums `acc[N i..N (i + 1)]`, times
+/// `scale`: integers, so in any order the same.
+#[inline(always)]
+fn box_luma<const N: usize>(acc: &[u16], out: &mut [f32], weights: &[u32; 3], scale: f32) {
+    let w: [u32; N] = std::array::from_fn(|j| weights[j % 3]);
+    for (v, block) in out.iter_mut().zip(acc.chunks_exact(N)) {
+        let block: &[u16; N] = block.try_into().expect("chunks of N");
+        let y: u32 = block.iter().zip(&w).map(|(&a, &w)| u32::from(a) * w).sum();
+        *v = y as f32 * scale;
+    }
 }
 
 #[cfg(test)]
