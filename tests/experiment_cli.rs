@@ -88,11 +88,16 @@ fn sweeps_belong_to_the_robustness_suite() {
 
 #[test]
 fn camera_latency_is_at_most_30_frames() {
-    let out = selfother(&["experiment", "--suite", "smoke", "--camera-latency", "31"]);
-    assert!(!out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        stderr.contains("--camera-latency") && stderr.contains("0..=30"),
-        "{stderr}"
-    );
+    for args in [
+        &["experiment", "--suite", "smoke", "--camera-latency", "31"][..],
+        &["bench", "pipeline", "--camera-latency", "31"],
+    ] {
+        let out = selfother(args);
+        assert!(!out.status.success(), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains("--camera-latency") && stderr.contains("0..=30"),
+            "{args:?}: {stderr}"
+        );
+    }
 }

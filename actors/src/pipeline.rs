@@ -207,6 +207,8 @@ pub struct TrialSpec {
     /// The bus: `inproc` (a fresh in-process bus, the default) or any bus URL (`udpm://…`
     /// lets `selfother record` or lcm-spy watch the trial).
     pub bus: String,
+    /// Sum the in-process bus's delivery time ([`TrialOutcome::bus_delivery_s`]).
+    pub account_bus: bool,
 }
 
 impl TrialSpec {
@@ -227,6 +229,7 @@ impl TrialSpec {
             tail_s: 0.0,
             timeout: Duration::from_secs(5),
             bus: "inproc".into(),
+            account_bus: false,
         }
     }
 }
@@ -244,8 +247,8 @@ pub struct TrialOutcome {
     pub sim: SimNodeReport,
     /// Every actor's status at the end (counters).
     pub statuses: Vec<ActorStatus>,
-    /// The in-process bus's time spent delivering, s ([`InprocBus::delivery_time`]); `None`
-    /// on another bus.
+    /// The in-process bus's CPU time spent delivering, s ([`InprocBus::delivery_time`]);
+    /// `None` on another bus or without [`TrialSpec::account_bus`].
     pub bus_delivery_s: Option<f64>,
 }
 
@@ -294,6 +297,9 @@ pub fn run_trial(
 ) -> Result<TrialOutcome, PipelineError> {
     // A fresh in-process bus per trial (trials may run side by side), or the URL's.
     let inproc = (spec.bus == "inproc").then(|| InprocBus::new("inproc"));
+    if let (Some(b), true) = (&inproc, spec.account_bus) {
+        b.account_delivery();
+    }
     let bus: Arc<dyn Bus> = match &inproc {
         Some(b) => Arc::clone(b) as Arc<dyn Bus>,
         None => bus::open(&spec.bus)?,
@@ -385,6 +391,8 @@ pub fn run_trial(
         wall_s,
         sim,
         statuses,
-        bus_delivery_s: inproc.map(|b| b.delivery_time().as_secs_f64()),
+        bus_delivery_s: inproc
+            .filter(|_| spec.account_bus)
+            .map(|b| b.delivery_time().as_secs_f64()),
     })
 }

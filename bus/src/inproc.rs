@@ -7,13 +7,14 @@
 //! deterministic; but no thread has to be woken per message (a message in a lock-step frame
 //! crosses the bus in a function call, not two context switches). Handlers may publish and
 //! subscribe: that is queued and done by the same delivery once the handler returns. A
-//! handler that panics is logged and unsubscribed; the others go on.
+//! handler that panics is logged and unsubscribed; the others go on. On request
+//! ([`InprocBus::account_delivery`]) the bus sums the CPU time its deliveries take.
 
 use std::collections::{HashMap, VecDeque};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock, PoisonError, Weak};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crate::{Bus, BusError, ChannelPattern, Handler, Received, Subscription};
 
@@ -41,8 +42,25 @@ struct Shared {
     queue: Mutex<Queue>,
     /// Only the delivering thread locks it.
     subscribers: Mutex<Vec<Subscriber>>,
-    /// Wall time spent delivering, ns.
+    /// Whether deliveries are timed ([`InprocBus::account_delivery`]).
+    account: AtomicBool,
+    /// CPU time spent delivering, ns.
     busy_ns: AtomicU64,
+}
+
+/// The CPU time the calling thread has run, ns (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`);
+/// `None` where the clock cannot be read.
+fn thread_cpu_ns() -> Option<u64> {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec for the call's duration, and the clock id is
+    // a constant every Linux has; on failure `ts` is not read.
+    if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } != 0 {
+        return None;
+    }
+    Some(u64::try_from(ts.tv_sec).ok()? * 1_000_000_000 + u64::try_from(ts.tv_nsec).ok()?)
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -60,7 +78,11 @@ impl Shared {
             }
             queue.delivering = true;
         }
-        let started = Instant::now();
+        let started = self
+            .account
+            .load(Ordering::Relaxed)
+            .then(thread_cpu_ns)
+            .flatten();
         let mut subscribers = lock(&self.subscribers);
         loop {
             let job = {
@@ -79,8 +101,11 @@ impl Shared {
                 Job::Deliver(msg) => deliver(&mut subscribers, &msg),
             }
         }
-        let ns = u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX);
-        self.busy_ns.fetch_add(ns, Ordering::Relaxed);
+        drop(subscribers);
+        if let (Some(t0), Some(t1)) = (started, started.and_then(|_| thread_cpu_ns())) {
+            self.busy_ns
+                .fetch_add(t1.saturating_sub(t0), Ordering::Relaxed);
+        }
     }
 }
 
@@ -145,8 +170,15 @@ impl InprocBus {
         bus
     }
 
-    /// Wall time spent delivering messages so far, by whichever threads published them: the
-    /// bus's own cost (matching patterns, calling handlers, and what the handlers do).
+    /// From now on, sums the CPU time of every delivery (two reads of the thread's CPU clock
+    /// each): see [`InprocBus::delivery_time`].
+    pub fn account_delivery(&self) {
+        self.shared.account.store(true, Ordering::Relaxed);
+    }
+
+    /// The CPU time deliveries took since [`InprocBus::account_delivery`] (zero without it),
+    /// on whichever threads published: the bus's own cost (matching patterns, calling
+    /// handlers, and what the handlers do, such as waking an actor's thread).
     pub fn delivery_time(&self) -> Duration {
         Duration::from_nanos(self.shared.busy_ns.load(Ordering::Relaxed))
     }
@@ -245,6 +277,7 @@ mod tests {
             .subscribe("C", Box::new(|_: &Received| panic!("a broken handler")))
             .unwrap();
         let (_good, rx) = collect(&*bus, "C");
+        bus.account_delivery();
         bus.publish("C", b"x").unwrap();
         bus.publish("C", b"y").unwrap();
         assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"x");

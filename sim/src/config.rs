@@ -226,10 +226,13 @@ pub struct CameraConfig {
     /// Frames between taking a frame and its delivery: frame n reaches the bus when frame
     /// n + latency_frames is taken (at 30 Hz, 1 is 33 ms, what a USB camera and its driver
     /// take), stamped with the time it was taken; in lock-step the camera then draws the
-    /// next frames while the actors work (faster trials). At most 30. Default 0: 1 cost
-    /// held-out accuracy (README, "Speed").
+    /// next frames while the actors work (faster trials). At most [`MAX_LATENCY_FRAMES`].
+    /// Default 0: 1 cost held-out accuracy (README, "Speed").
     pub latency_frames: u32,
 }
+
+/// The longest `camera.latency_frames` (a second at 30 Hz).
+pub const MAX_LATENCY_FRAMES: u32 = 30;
 
 impl Default for CameraConfig {
     fn default() -> Self {
@@ -479,8 +482,11 @@ impl SceneConfig {
         if c.drop_probability > 1.0 {
             return Err(err("camera.drop_probability", "must be at most 1"));
         }
-        if c.latency_frames > 30 {
-            return Err(err("camera.latency_frames", "must be at most 30"));
+        if c.latency_frames > MAX_LATENCY_FRAMES {
+            return Err(err(
+                "camera.latency_frames",
+                &format!("must be at most {MAX_LATENCY_FRAMES}"),
+            ));
         }
         let rm = &self.room;
         for v in [rm.back, rm.front, rm.half_width, rm.height] {

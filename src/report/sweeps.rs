@@ -361,12 +361,23 @@ fn decision_figure(root: &Area<'_>, rows: &[Row], max_duration: f64) -> Result<(
     };
     let mut chart = panel(
         &plot,
-        "(a) the fraction of each condition's trials decided by time t (ECDF)",
+        "(a) the fraction of each condition's trials decided by time t (ECDF; legend: \
+         decided of run)",
         &axes,
     )?;
+    // A colour per condition; its splits' curves told apart by the stroke (the first solid,
+    // the second dashed).
+    let mut conditions: Vec<String> = Vec::new();
+    for r in rows {
+        if !conditions.contains(&r.label()) {
+            conditions.push(r.label());
+        }
+    }
     let mut entries = Vec::new();
-    for (k, r) in rows.iter().enumerate() {
+    for r in rows {
+        let k = conditions.iter().position(|c| *c == r.label()).unwrap_or(0);
         let c = PALETTE[k % PALETTE.len()];
+        let dashed = splits.iter().position(|&s| s == r.split) == Some(1);
         let ran = (r.trials - r.errors).max(1) as f64;
         let mut t: Vec<f64> = r
             .results
@@ -380,11 +391,14 @@ fn decision_figure(root: &Area<'_>, rows: &[Row], max_duration: f64) -> Result<(
             steps.push((ti, (i + 1) as f64 / ran));
         }
         steps.push((x1, t.len() as f64 / ran));
-        chart.draw_series(LineSeries::new(steps, c.stroke_width(2)))?;
-        entries.push((
-            Mark::Line(c, 3),
-            format!("{} ({}/{} decided)", label(r), t.len(), r.trials - r.errors),
-        ));
+        let text = format!("{} ({} of {})", label(r), t.len(), r.trials - r.errors);
+        if dashed {
+            chart.draw_series(DashedLineSeries::new(steps, 8, 5, c.stroke_width(2)))?;
+            entries.push((Mark::Dashed(c), text));
+        } else {
+            chart.draw_series(LineSeries::new(steps, c.stroke_width(2)))?;
+            entries.push((Mark::Line(c, 3), text));
+        }
     }
     legend(&side, &entries)?;
     if rows.is_empty() {

@@ -1,8 +1,9 @@
 //! `selfother bench pipeline`: the whole in-process pipeline in lock-step (issue 13's speed
 //! goals): sim seconds per wall second of a trial (goal ≥ 30x), frames per second through
 //! every actor, the CPU time the trial took (all its threads: it overlaps the simulator's
-//! camera with the actors), the in-process bus's share of the trial (the time its publishers
-//! spent delivering, [`bus::InprocBus::delivery_time`], over the wall time, goal < 5 %), the process's resident memory sampled along the
+//! camera with the actors), the in-process bus's share of the trial (the CPU time its
+//! publishers spent delivering, [`bus::InprocBus::delivery_time`], over the wall time,
+//! goal < 5 %), the process's resident memory sampled along the
 //! trial (flat, not growing per frame, goal ≤ 64 MiB) and the paper suite's wall time
 //! estimated from the trials run (goal ≤ 3 min with 2 jobs).
 
@@ -22,8 +23,10 @@ pub struct Args {
     #[arg(long, default_value_t = 2)]
     jobs: u64,
     /// The simulated camera's latency, frames (`camera.latency_frames`): with 1 or more the
-    /// camera draws the next frame while the actors work on the last (default: the scenes', 0).
-    #[arg(long, value_name = "FRAMES")]
+    /// camera draws the next frame while the actors work on the last (default: the scenes', 0;
+    /// at most 30).
+    #[arg(long, value_name = "FRAMES",
+          value_parser = clap::value_parser!(u32).range(0..=i64::from(sim::config::MAX_LATENCY_FRAMES)))]
     camera_latency: Option<u32>,
 }
 
@@ -65,7 +68,7 @@ struct Measured {
     frames: u64,
     /// CPU time of the trial, every thread, s.
     cpu_s: f64,
-    /// Time spent delivering on the bus, s.
+    /// CPU time spent delivering on the bus, s.
     bus_s: f64,
     verdict: &'static str,
     /// RSS at 25 %, 50 %, 75 % and the end of the trial's frames, MiB.
@@ -84,7 +87,10 @@ fn measure(
         config.camera.latency_frames = frames;
     }
     config.validate()?;
-    let spec = TrialSpec::new(config, seed, contingency.clone());
+    let spec = TrialSpec {
+        account_bus: true,
+        ..TrialSpec::new(config, seed, contingency.clone())
+    };
     let samples = Arc::new(Mutex::new(Vec::new()));
     let tap = {
         let samples = Arc::clone(&samples);

@@ -101,7 +101,8 @@ pub struct Args {
     /// The simulated camera's latency in every trial, frames (`camera.latency_frames`, at most
     /// 30): with 1 or more the camera draws the next frame while the actors work on the last,
     /// and trials run faster [default: the scenes', 0]. The run record keeps it.
-    #[arg(long, value_name = "FRAMES", value_parser = clap::value_parser!(u32).range(0..=30))]
+    #[arg(long, value_name = "FRAMES",
+          value_parser = clap::value_parser!(u32).range(0..=i64::from(sim::config::MAX_LATENCY_FRAMES)))]
     camera_latency: Option<u32>,
 }
 
