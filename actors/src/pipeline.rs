@@ -304,6 +304,20 @@ pub fn run_trial(
         Some(b) => Arc::clone(b) as Arc<dyn Bus>,
         None => bus::open(&spec.bus)?,
     };
+    let mut outcome = run_trial_on(bus, spec, tap)?;
+    outcome.bus_delivery_s = inproc
+        .filter(|_| spec.account_bus)
+        .map(|b| b.delivery_time().as_secs_f64());
+    Ok(outcome)
+}
+
+/// [`run_trial`] on `bus`, whatever `spec.bus` says: a bus of the caller's (a test's that
+/// loses a message on the way).
+pub fn run_trial_on(
+    bus: Arc<dyn Bus>,
+    spec: &TrialSpec,
+    tap: Option<BytesHandler>,
+) -> Result<TrialOutcome, PipelineError> {
     let (started_tx, started_rx) = mpsc::channel();
     let actor_bus = Arc::clone(&bus);
     let settings = spec.settings.clone();
@@ -391,8 +405,6 @@ pub fn run_trial(
         wall_s,
         sim,
         statuses,
-        bus_delivery_s: inproc
-            .filter(|_| spec.account_bus)
-            .map(|b| b.delivery_time().as_secs_f64()),
+        bus_delivery_s: None,
     })
 }

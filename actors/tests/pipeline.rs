@@ -9,8 +9,8 @@ use std::time::Duration;
 use actors::channels::*;
 use actors::contingency::ContingencyModel;
 use actors::evidence::{BlobChoice, Reason, Verdict};
-use actors::pipeline::{run_trial, start, ActorKind, Settings, TrialSpec};
-use bus::{Bus, InprocBus};
+use actors::pipeline::{run_trial, run_trial_on, start, ActorKind, Settings, TrialSpec};
+use bus::{Bus, BusError, Handler, InprocBus, Subscription};
 use lcmtypes::selfother::{ActorStatus, Contingency, Header, SelfEvidence, SimTruth};
 use lcmtypes::{Message, Reader};
 use sim::{SceneConfig, SceneKind};
@@ -169,6 +169,62 @@ fn the_mirror_is_self() {
         .flat_map(|a| a.writes().map(|c| (c.to_owned(), a.name.to_owned())))
         .collect();
     assert_eq!(t.published, declared);
+}
+
+/// An in-process bus that loses the `BELIEF` of one frame, as a Zenoh client loses what it
+/// publishes while its router restarts.
+struct LosesOneBelief {
+    inner: Arc<InprocBus>,
+    frame: i64,
+    lost: Mutex<bool>,
+}
+
+impl Bus for LosesOneBelief {
+    fn publish(&self, channel: &str, data: &[u8]) -> Result<(), BusError> {
+        if channel == BELIEF && lcmtypes::peek_header(data).map(|(_, seq)| seq) == Some(self.frame)
+        {
+            *self.lost.lock().unwrap() = true;
+            return Ok(());
+        }
+        self.inner.publish(channel, data)
+    }
+
+    fn subscribe(&self, pattern: &str, handler: Handler) -> Result<Subscription, BusError> {
+        self.inner.subscribe(pattern, handler)
+    }
+
+    fn url(&self) -> &str {
+        "inproc"
+    }
+}
+
+/// A lost `BELIEF`: evidence never answers that frame, inference holds the frames after it
+/// until its queue is full and then steps them without the answer, late. The evidence still
+/// pairs those late beliefs with their frames' contingencies, answers, and the trial decides
+/// (it once stayed 90 frames behind, unanswered, to the end), the lost frame reported.
+#[test]
+fn a_lost_belief_is_reported_and_the_mirror_still_decides() {
+    let mut s = spec(SceneKind::Mirror, 1);
+    // Unanswered frames cost this (a tenth of it while behind), not 5 s each.
+    s.timeout = Duration::from_millis(300);
+    let bus = Arc::new(LosesOneBelief {
+        inner: InprocBus::new("inproc"),
+        frame: 200,
+        lost: Mutex::new(false),
+    });
+    let out = run_trial_on(Arc::clone(&bus) as Arc<dyn Bus>, &s, None).unwrap();
+    assert!(
+        *bus.lost.lock().unwrap(),
+        "BELIEF 200 was published and lost"
+    );
+    assert!(out.sim.barrier_missing > 0, "{}", out.sim);
+    assert_eq!(
+        out.verdict(),
+        Some(Verdict::SelfAgent),
+        "{:?} after {} s",
+        out.reason(),
+        out.sim_time_s
+    );
 }
 
 #[test]
