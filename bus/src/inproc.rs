@@ -102,7 +102,8 @@ impl Shared {
             }
         }
         drop(subscribers);
-        if let (Some(t0), Some(t1)) = (started, started.and_then(|_| thread_cpu_ns())) {
+        if let Some(t0) = started {
+            let t1 = thread_cpu_ns().unwrap_or(t0);
             self.busy_ns
                 .fetch_add(t1.saturating_sub(t0), Ordering::Relaxed);
         }
@@ -230,18 +231,22 @@ mod tests {
         conformance::all(&*bus, &*bus, "");
     }
 
+    /// A handler that publishes on `to` what it gets on `from`.
+    fn echo(bus: &Arc<InprocBus>, from: &str, to: &'static str) -> Subscription {
+        let echo = Arc::clone(bus);
+        bus.subscribe(
+            from,
+            Box::new(move |m: &Received| {
+                echo.publish(to, &m.data).unwrap();
+            }),
+        )
+        .unwrap()
+    }
+
     #[test]
     fn handlers_may_publish() {
         let bus = InprocBus::new("inproc");
-        let echo = Arc::clone(&bus);
-        let _sub = bus
-            .subscribe(
-                "PING",
-                Box::new(move |m: &Received| {
-                    echo.publish("PONG", &m.data).unwrap();
-                }),
-            )
-            .unwrap();
+        let _sub = echo(&bus, "PING", "PONG");
         let (_p, rx) = collect(&*bus, "PONG");
         bus.publish("PING", b"hi").unwrap();
         assert_eq!(rx.recv_timeout(WAIT).unwrap().1, b"hi");
@@ -250,15 +255,7 @@ mod tests {
     #[test]
     fn what_a_handler_publishes_comes_after_what_was_published_before() {
         let bus = InprocBus::new("inproc");
-        let echo = Arc::clone(&bus);
-        let _sub = bus
-            .subscribe(
-                "A",
-                Box::new(move |m: &Received| {
-                    echo.publish("B", &m.data).unwrap();
-                }),
-            )
-            .unwrap();
+        let _sub = echo(&bus, "A", "B");
         let (_all, rx) = collect(&*bus, ".*");
         bus.publish("A", b"1").unwrap();
         bus.publish("A", b"2").unwrap();

@@ -80,15 +80,20 @@ pub fn write_decision_times(
 
 // ---------------------------------------------------------------- data preparation
 
-/// The splits among `rows`, in order of appearance.
-fn splits<'a>(rows: impl Iterator<Item = &'a Row>) -> Vec<Split> {
+/// The distinct `items`, in order of first appearance.
+fn distinct<T: PartialEq>(items: impl Iterator<Item = T>) -> Vec<T> {
     let mut out = Vec::new();
-    for r in rows {
-        if !out.contains(&r.split) {
-            out.push(r.split);
+    for item in items {
+        if !out.contains(&item) {
+            out.push(item);
         }
     }
     out
+}
+
+/// The splits among `rows`, in order of appearance.
+fn splits<'a>(rows: impl Iterator<Item = &'a Row>) -> Vec<Split> {
+    distinct(rows.map(|r| r.split))
 }
 
 fn split_names(splits: &[Split]) -> String {
@@ -367,15 +372,11 @@ fn decision_figure(root: &Area<'_>, rows: &[Row], max_duration: f64) -> Result<(
     )?;
     // A colour per condition; its splits' curves told apart by the stroke (the first solid,
     // the second dashed).
-    let mut conditions: Vec<String> = Vec::new();
-    for r in rows {
-        if !conditions.contains(&r.label()) {
-            conditions.push(r.label());
-        }
-    }
+    let conditions = distinct(rows.iter().map(Row::label));
     let mut entries = Vec::new();
     for r in rows {
-        let k = conditions.iter().position(|c| *c == r.label()).unwrap_or(0);
+        let name = r.label();
+        let k = conditions.iter().position(|c| *c == name).unwrap_or(0);
         let c = PALETTE[k % PALETTE.len()];
         let dashed = splits.iter().position(|&s| s == r.split) == Some(1);
         let ran = (r.trials - r.errors).max(1) as f64;
