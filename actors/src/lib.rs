@@ -11,6 +11,7 @@ pub mod actor;
 pub mod channels;
 pub mod config;
 pub mod contingency;
+pub mod cpu;
 pub mod edge;
 pub mod evidence;
 pub mod forward_model;

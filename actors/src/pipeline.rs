@@ -100,6 +100,8 @@ pub enum PipelineError {
     Bus(#[from] BusError),
     #[error(transparent)]
     Sim(#[from] SimNodeError),
+    #[error(transparent)]
+    Cpu(#[from] crate::cpu::CpuError),
     #[error("the actor system stopped unexpectedly")]
     ActorSystem,
 }
@@ -209,6 +211,10 @@ pub struct TrialSpec {
     pub bus: String,
     /// Sum the in-process bus's delivery time ([`TrialOutcome::bus_delivery_s`]).
     pub account_bus: bool,
+    /// Run the trial's threads on this CPU ([`crate::cpu`]: in lock-step they take turns, and
+    /// on one CPU they hand over without waking another). Ignored when the camera has
+    /// latency: then the camera draws while the actors work, on a CPU of its own.
+    pub cpu: Option<usize>,
 }
 
 impl TrialSpec {
@@ -230,6 +236,7 @@ impl TrialSpec {
             timeout: Duration::from_secs(5),
             bus: "inproc".into(),
             account_bus: false,
+            cpu: None,
         }
     }
 }
@@ -318,6 +325,12 @@ pub fn run_trial_on(
     spec: &TrialSpec,
     tap: Option<BytesHandler>,
 ) -> Result<TrialOutcome, PipelineError> {
+    // Every thread below starts pinned, if the trial is to be.
+    let _pinned = spec
+        .cpu
+        .filter(|_| spec.scene.camera.latency_frames == 0)
+        .map(crate::cpu::pin)
+        .transpose()?;
     let (started_tx, started_rx) = mpsc::channel();
     let actor_bus = Arc::clone(&bus);
     let settings = spec.settings.clone();

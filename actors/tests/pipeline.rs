@@ -86,6 +86,55 @@ fn the_same_seed_gives_the_same_messages() {
 }
 
 #[test]
+fn a_pinned_trial_runs_on_its_cpu_and_publishes_the_same() {
+    let mut s = spec(SceneKind::Mirror, 2);
+    s.max_duration_s = 2.0;
+    let free = trial_channels(&s, &[BELIEF]).on(BELIEF).to_vec();
+    let before = actors::cpu::allowed();
+    let cpu = *before.last().unwrap();
+    s.cpu = Some(cpu);
+    // The CPUs of every thread that published (the simulator's and the actors').
+    let seen = Arc::new(Mutex::new((BTreeSet::new(), Vec::new())));
+    let tap = {
+        let seen = Arc::clone(&seen);
+        Box::new(move |c: &Arc<str>, data: &[u8]| {
+            let mut seen = seen.lock().unwrap();
+            seen.0.insert(actors::cpu::allowed());
+            if &**c == BELIEF {
+                seen.1.push(data.to_vec());
+            }
+        })
+    };
+    run_trial(&s, Some(tap)).unwrap();
+    let (cpus, pinned) = seen.lock().unwrap().clone();
+    assert_eq!(
+        cpus,
+        BTreeSet::from([vec![cpu]]),
+        "every publisher on CPU {cpu}"
+    );
+    assert!(
+        pinned == free,
+        "a pinned trial publishes what a free one does"
+    );
+    assert_eq!(
+        actors::cpu::allowed(),
+        before,
+        "the caller gets its CPUs back"
+    );
+    // With camera latency the camera needs a CPU of its own: nothing is pinned.
+    s.scene.camera.latency_frames = 1;
+    let seen = Arc::new(Mutex::new(BTreeSet::new()));
+    let tap = {
+        let seen = Arc::clone(&seen);
+        Box::new(move |_: &Arc<str>, _: &[u8]| {
+            seen.lock().unwrap().insert(actors::cpu::allowed());
+        })
+    };
+    run_trial(&s, Some(tap)).unwrap();
+    assert_eq!(*seen.lock().unwrap(), BTreeSet::from([before]));
+}
+
+#[test]
 fn garbage_on_every_input_is_counted_and_the_actors_go_on() {
     let bus: Arc<dyn Bus> = InprocBus::new("inproc");
     let settings = Settings {

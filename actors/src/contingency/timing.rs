@@ -305,18 +305,19 @@ impl Timing {
     }
 
     /// The newest speed stamped before each of `times` (as a frame pairs with the joint state
-    /// before it), for `times` in increasing order: one walk through the speeds. `None` once a
-    /// time has no speed before it.
-    fn speeds_before(&self, times: impl Iterator<Item = i64>) -> Option<Vec<f64>> {
+    /// before it), for `times` in increasing order: one walk through the speeds. `None` for a
+    /// time with no speed before it.
+    fn speeds_before<'a>(
+        &'a self,
+        times: impl Iterator<Item = i64> + 'a,
+    ) -> impl Iterator<Item = Option<f64>> + 'a {
         let mut i = 0;
-        times
-            .map(|x| {
-                while self.speeds.get(i).is_some_and(|&(t, _)| t < x) {
-                    i += 1;
-                }
-                i.checked_sub(1).map(|i| self.speeds[i].1)
-            })
-            .collect()
+        times.map(move |x| {
+            while self.speeds.get(i).is_some_and(|&(t, _)| t < x) {
+                i += 1;
+            }
+            i.checked_sub(1).map(|i| self.speeds[i].1)
+        })
     }
 
     /// The seen motion `y` of the frame at `utime`, then the estimate (`None` while no block
@@ -355,7 +356,9 @@ impl Timing {
     }
 
     /// The current block's evidence, if it holds `min_frames` frames with my speed known at
-    /// every lag and both speeds vary in it.
+    /// every lag and both speeds vary in it. Each lag's speeds are walked to as they are
+    /// summed, twice (the mean, then the centred sums), instead of being kept: a frame's
+    /// cues call this for every cell, and the sums are the same, term by term.
     fn current_block(&self) -> Option<Block> {
         let k_max = self.cfg.max_lag();
         let step_us = self.cfg.lag_step_s * 1e6;
@@ -368,34 +371,35 @@ impl Timing {
             .filter(|&&(t, _)| oldest.is_some_and(|o| o < t - lag_us(k_max)))
             .copied()
             .collect();
-        let y: Vec<f64> = counted.iter().map(|&(_, v)| v).collect();
-        // The frames are in time order, so are their lagged times at each lag.
-        let u: Vec<Vec<f64>> = (0..=k_max)
-            .map(|k| self.speeds_before(counted.iter().map(|&(t, _)| t - lag_us(k))))
-            .collect::<Option<_>>()?;
-        let centred = |v: &[f64]| {
-            let mean = v.iter().sum::<f64>() / v.len() as f64;
-            v.iter().map(|x| x - mean).collect::<Vec<f64>>()
-        };
-        let square = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
-        let yc = centred(&y);
-        let uc: Vec<Vec<f64>> = u.iter().map(|uk| centred(uk)).collect();
-        let s_uu: Vec<f64> = uc.iter().map(|uk| square(uk)).collect();
-        let s_yy = square(&yc);
-        if y.len() < self.cfg.min_frames || s_yy <= 1e-18 || s_uu.iter().all(|&s| s <= 1e-18) {
+        if counted.len() < self.cfg.min_frames {
             return None;
         }
-        let s_uy: Vec<f64> = uc
-            .iter()
-            .map(|uk| uk.iter().zip(&yc).map(|(a, b)| a * b).sum())
-            .collect();
+        let n = counted.len() as f64;
+        // The frames are in time order, so are their lagged times at each lag.
+        let u = |k: usize| self.speeds_before(counted.iter().map(move |&(t, _)| t - lag_us(k)));
+        let y: Vec<f64> = counted.iter().map(|&(_, v)| v).collect();
+        let y_mean = y.iter().sum::<f64>() / n;
+        let yc: Vec<f64> = y.iter().map(|v| v - y_mean).collect();
+        let s_yy = yc.iter().map(|a| a * a).sum::<f64>();
+        let (mut s_uu, mut s_uy) = (Vec::with_capacity(k_max + 1), Vec::with_capacity(k_max + 1));
+        for k in 0..=k_max {
+            let u_mean = u(k).sum::<Option<f64>>()? / n;
+            // Every speed is there (the mean's pass has seen them all).
+            let centred = || u(k).flatten().map(|v| v - u_mean);
+            s_uu.push(centred().map(|a| a * a).sum::<f64>());
+            s_uy.push(centred().zip(&yc).map(|(a, b)| a * b).sum::<f64>());
+        }
+        if s_yy <= 1e-18 || s_uu.iter().all(|&s| s <= 1e-18) {
+            return None;
+        }
         // Bartlett's n at the lag of the block's highest correlation.
         let varies = |uu: f64, yy: f64| uu > 1e-18 && yy > 1e-18;
         let best = argmax(&pearson(&s_uy, &s_uu, s_yy, varies));
+        let u_best: Vec<f64> = u(best).flatten().collect();
         Some(Block {
             end_utime: self.seen.back().map_or(0, |&(t, _)| t),
-            frames: y.len(),
-            n_eff: effective_samples(&u[best], &y),
+            frames: counted.len(),
+            n_eff: effective_samples(&u_best, &y),
             s_uy,
             s_uu,
             s_yy,

@@ -174,9 +174,14 @@ impl Components {
         for y in window.rows {
             let m = &mask[y * width..][..width];
             let (u, v) = (&dx[y * width..][..width], &dy[y * width..][..width]);
-            for x in window.cols.clone() {
+            let end = window.cols.end;
+            let mut x = window.cols.start;
+            while x < end {
                 if !m[x] {
-                    self.row[x] = NONE;
+                    // A run of still pixels at once: most of the window is still.
+                    let run = m[x..end].iter().position(|&b| b).map_or(end, |p| x + p);
+                    self.row[x..run].fill(NONE);
+                    x = run;
                     continue;
                 }
                 let mut l = NONE;
@@ -207,6 +212,7 @@ impl Components {
                 }
                 self.row[x] = l;
                 self.acc[l as usize].add(xu, yu, u[x], v[x]);
+                x += 1;
             }
             std::mem::swap(&mut self.prev_row, &mut self.row);
         }

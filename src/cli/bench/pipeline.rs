@@ -28,6 +28,11 @@ pub struct Args {
     #[arg(long, value_name = "FRAMES",
           value_parser = clap::value_parser!(u32).range(0..=i64::from(sim::config::MAX_LATENCY_FRAMES)))]
     camera_latency: Option<u32>,
+    /// Let the kernel place the trial's threads anywhere, instead of on the CPU the bench
+    /// started on (a lock-step trial's threads take turns: on one CPU they hand over without
+    /// waking another; `experiment` does the same unless told `--no-pin`).
+    #[arg(long)]
+    no_pin: bool,
 }
 
 /// CPU time of this process, every thread's, living or ended, s (`/proc/self/stat`: utime
@@ -81,6 +86,7 @@ fn measure(
     seed: u64,
     contingency: &ContingencyModel,
     camera_latency: Option<u32>,
+    cpu: Option<usize>,
 ) -> anyhow::Result<Measured> {
     let mut config = SceneConfig::new(scene, seed);
     if let Some(frames) = camera_latency {
@@ -89,6 +95,7 @@ fn measure(
     config.validate()?;
     let spec = TrialSpec {
         account_bus: true,
+        cpu,
         ..TrialSpec::new(config, seed, contingency.clone())
     };
     let samples = Arc::new(Mutex::new(Vec::new()));
@@ -140,10 +147,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     println!("|---|---|---:|---:|---:|---:|---:|---:|---|---:|");
     let mut wall_per_scene = Vec::new();
     let mut cpu_per_scene = Vec::new();
+    let cpu = (!a.no_pin).then(actors::cpu::current).flatten();
     for scene in scenes {
         let (mut walls, mut cpus) = (Vec::new(), Vec::new());
         for seed in 1..=a.trials.max(1) {
-            let m = measure(scene, seed, &contingency, a.camera_latency)?;
+            let m = measure(scene, seed, &contingency, a.camera_latency, cpu)?;
             println!(
                 "| {} seed {seed} | {} | {:.1} | {:.2} | {:.1}x | {:.0} | {:.2} | {:.1} | {} | {:.0} |",
                 m.scene,

@@ -28,6 +28,7 @@ use std::time::Instant;
 
 use actors::config::Config;
 use actors::contingency::ContingencyModel;
+use actors::cpu;
 use actors::pipeline::{run_trial, TrialSpec};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -104,6 +105,11 @@ pub struct Args {
     #[arg(long, value_name = "FRAMES",
           value_parser = clap::value_parser!(u32).range(0..=i64::from(sim::config::MAX_LATENCY_FRAMES)))]
     camera_latency: Option<u32>,
+    /// Let the kernel place every trial's threads anywhere, instead of keeping each trial
+    /// running at once on a CPU of its own (a lock-step trial's threads take turns: on one
+    /// CPU they hand over without waking another; the results are the same either way).
+    #[arg(long)]
+    no_pin: bool,
 }
 
 /// What every trial of a run shares besides its condition and seeds.
@@ -115,6 +121,8 @@ pub struct Trials {
     pub max_duration_s: f64,
     /// `--camera-latency`: `camera.latency_frames` of every scene; `None`: the scenes' own.
     pub camera_latency_frames: Option<u32>,
+    /// Keep each trial running at once on a CPU of its own (not `--no-pin`, [`actors::cpu`]).
+    pub pin: bool,
 }
 
 impl Trials {
@@ -125,6 +133,7 @@ impl Trials {
             contingency,
             max_duration_s: 60.0,
             camera_latency_frames: None,
+            pin: true,
         }
     }
 
@@ -179,9 +188,10 @@ struct Outputs {
 
 /// Runs one trial; one that cannot run (its scene cannot be built, the pipeline fails) is a
 /// result with its error.
-fn run_one(job: &Job, c: &Condition, trials: &Trials) -> TrialResult {
+fn run_one(job: &Job, c: &Condition, trials: &Trials, cpu: Option<usize>) -> TrialResult {
     let started = Instant::now();
     let mut spec = trials.spec(job, c);
+    spec.cpu = cpu;
     let mut result = TrialResult {
         scene_seed: job.scene_seed,
         seed: job.seed,
@@ -287,9 +297,10 @@ pub fn run_suite(
     let started = Instant::now();
     let queue = Arc::new(Mutex::new(all.into_iter().collect::<VecDeque<_>>()));
     let (tx, rx) = mpsc::channel();
+    let claims = trials.pin.then(|| Arc::new(cpu::Claims::default()));
     let workers: Vec<_> = (0..jobs_n)
         .map(|_| {
-            let (queue, tx) = (Arc::clone(&queue), tx.clone());
+            let (queue, tx, claims) = (Arc::clone(&queue), tx.clone(), claims.clone());
             let (trials, conditions) = (trials.clone(), conditions.to_vec());
             std::thread::spawn(move || loop {
                 let Some((group, job)) =
@@ -298,7 +309,11 @@ pub fn run_suite(
                     return;
                 };
                 let c = &conditions[job.condition];
-                let r = run_one(&job, c, &trials);
+                let cpu = claims.as_ref().and_then(|cl| cl.claim());
+                let r = run_one(&job, c, &trials, cpu);
+                if let (Some(cl), Some(cpu)) = (&claims, cpu) {
+                    cl.release(cpu);
+                }
                 if tx.send((group, r)).is_err() {
                     return;
                 }
@@ -358,6 +373,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let trials = Trials {
         max_duration_s: a.max_duration,
         camera_latency_frames: a.camera_latency,
+        pin: !a.no_pin,
         ..Trials::new(config, contingency)
     };
     let splits = a.split.list();
