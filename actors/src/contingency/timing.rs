@@ -304,22 +304,6 @@ impl Timing {
         }
     }
 
-    /// The newest speed stamped before each of `times` (as a frame pairs with the joint state
-    /// before it), for `times` in increasing order: one walk through the speeds. `None` for a
-    /// time with no speed before it.
-    fn speeds_before<'a>(
-        &'a self,
-        times: impl Iterator<Item = i64> + 'a,
-    ) -> impl Iterator<Item = Option<f64>> + 'a {
-        let mut i = 0;
-        times.map(move |x| {
-            while self.speeds.get(i).is_some_and(|&(t, _)| t < x) {
-                i += 1;
-            }
-            i.checked_sub(1).map(|i| self.speeds[i].1)
-        })
-    }
-
     /// The seen motion `y` of the frame at `utime`, then the estimate (`None` while no block
     /// has counted). A frame `window_s` or more after the current block's first closes that
     /// block and starts the next.
@@ -356,9 +340,9 @@ impl Timing {
     }
 
     /// The current block's evidence, if it holds `min_frames` frames with my speed known at
-    /// every lag and both speeds vary in it. Each lag's speeds are walked to as they are
-    /// summed, twice (the mean, then the centred sums), instead of being kept: a frame's
-    /// cues call this for every cell, and the sums are the same, term by term.
+    /// every lag and both speeds vary in it. A frame's cues call this for every track and
+    /// cell: the lagged speeds are walked to in a copy of the speeds (no ring to wrap
+    /// around) and summed from one buffer, lag after lag.
     fn current_block(&self) -> Option<Block> {
         let k_max = self.cfg.max_lag();
         let step_us = self.cfg.lag_step_s * 1e6;
@@ -375,17 +359,21 @@ impl Timing {
             return None;
         }
         let n = counted.len() as f64;
+        let speeds: Vec<(i64, f64)> = self.speeds.iter().copied().collect();
         // The frames are in time order, so are their lagged times at each lag.
-        let u = |k: usize| self.speeds_before(counted.iter().map(move |&(t, _)| t - lag_us(k)));
+        let lagged = |k: usize, u: &mut Vec<f64>| {
+            speeds_before(&speeds, counted.iter().map(|&(t, _)| t - lag_us(k)), u)
+        };
         let y: Vec<f64> = counted.iter().map(|&(_, v)| v).collect();
         let y_mean = y.iter().sum::<f64>() / n;
         let yc: Vec<f64> = y.iter().map(|v| v - y_mean).collect();
         let s_yy = yc.iter().map(|a| a * a).sum::<f64>();
         let (mut s_uu, mut s_uy) = (Vec::with_capacity(k_max + 1), Vec::with_capacity(k_max + 1));
+        let mut u = Vec::with_capacity(counted.len());
         for k in 0..=k_max {
-            let u_mean = u(k).sum::<Option<f64>>()? / n;
-            // Every speed is there (the mean's pass has seen them all).
-            let centred = || u(k).flatten().map(|v| v - u_mean);
+            lagged(k, &mut u)?;
+            let u_mean = u.iter().sum::<f64>() / n;
+            let centred = || u.iter().map(|v| v - u_mean);
             s_uu.push(centred().map(|a| a * a).sum::<f64>());
             s_uy.push(centred().zip(&yc).map(|(a, b)| a * b).sum::<f64>());
         }
@@ -395,11 +383,11 @@ impl Timing {
         // Bartlett's n at the lag of the block's highest correlation.
         let varies = |uu: f64, yy: f64| uu > 1e-18 && yy > 1e-18;
         let best = argmax(&pearson(&s_uy, &s_uu, s_yy, varies));
-        let u_best: Vec<f64> = u(best).flatten().collect();
+        lagged(best, &mut u)?;
         Some(Block {
             end_utime: self.seen.back().map_or(0, |&(t, _)| t),
             frames: counted.len(),
-            n_eff: effective_samples(&u_best, &y),
+            n_eff: effective_samples(&u, &y),
             s_uy,
             s_uu,
             s_yy,
@@ -448,6 +436,25 @@ impl Timing {
             blocks,
         })
     }
+}
+
+/// The newest of `speeds` (time order) stamped before each of `times` (increasing), as a frame
+/// pairs with the joint state before it, into `out`: one walk through the speeds. `None` once
+/// a time has no speed before it.
+fn speeds_before(
+    speeds: &[(i64, f64)],
+    times: impl Iterator<Item = i64>,
+    out: &mut Vec<f64>,
+) -> Option<()> {
+    out.clear();
+    let mut i = 0;
+    for x in times {
+        while speeds.get(i).is_some_and(|&(t, _)| t < x) {
+            i += 1;
+        }
+        out.push(speeds[i.checked_sub(1)?].1);
+    }
+    Some(())
 }
 
 /// r(k) from centred sums: S_uy(k) / √(S_uu(k) S_yy), 0 where `varies(S_uu(k), S_yy)` says
