@@ -9,6 +9,7 @@
 //! its own.
 
 use std::collections::BTreeSet;
+use std::marker::PhantomData;
 use std::sync::Mutex;
 
 /// Why a thread could not be pinned.
@@ -61,6 +62,8 @@ pub fn current() -> Option<usize> {
 #[must_use = "the thread is unpinned when this is dropped"]
 pub struct Pinned {
     previous: libc::cpu_set_t,
+    /// Not `Send`: dropped on another thread it would give that thread these CPUs.
+    _this_thread: PhantomData<*const ()>,
 }
 
 /// Pins the calling thread to `cpu`, which must be one of [`allowed`].
@@ -75,7 +78,10 @@ pub fn pin(cpu: usize) -> Result<Pinned, CpuError> {
     // SAFETY: `cpu` is below CPU_SETSIZE (it is in the allowed set read above).
     unsafe { libc::CPU_SET(cpu, &mut only) };
     set_affinity(&only).map_err(|reason| CpuError::Refused { cpu, reason })?;
-    Ok(Pinned { previous })
+    Ok(Pinned {
+        previous,
+        _this_thread: PhantomData,
+    })
 }
 
 impl Drop for Pinned {
@@ -86,9 +92,10 @@ impl Drop for Pinned {
     }
 }
 
-/// The CPUs a process's trials running at once hold: each claims a CPU no other holds,
-/// preferring the one its thread runs on (where the kernel put it, away from other processes'
-/// work), else the first free one.
+/// The CPUs a process's trials running at once hold: each claims a CPU no other of them
+/// holds, the one its thread runs on if it is free, else the first free one. (Another
+/// process's trials are not counted: the kernel spreads processes, and a CPU set given by
+/// Slurm or `taskset` keeps them apart.)
 #[derive(Debug, Default)]
 pub struct Claims {
     held: Mutex<BTreeSet<usize>>,

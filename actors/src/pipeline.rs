@@ -100,8 +100,6 @@ pub enum PipelineError {
     Bus(#[from] BusError),
     #[error(transparent)]
     Sim(#[from] SimNodeError),
-    #[error(transparent)]
-    Cpu(#[from] crate::cpu::CpuError),
     #[error("the actor system stopped unexpectedly")]
     ActorSystem,
 }
@@ -211,9 +209,11 @@ pub struct TrialSpec {
     pub bus: String,
     /// Sum the in-process bus's delivery time ([`TrialOutcome::bus_delivery_s`]).
     pub account_bus: bool,
-    /// Run the trial's threads on this CPU ([`crate::cpu`]: in lock-step they take turns, and
-    /// on one CPU they hand over without waking another). Ignored when the camera has
-    /// latency: then the camera draws while the actors work, on a CPU of its own.
+    /// Run the threads the trial starts on this CPU ([`crate::cpu`]: in lock-step they take
+    /// turns, and on one CPU they hand over without waking another; a bus's own threads, LCM's
+    /// or Zenoh's, started with the bus, are not pinned). Ignored when the camera has latency:
+    /// then the camera draws while the actors work, on a CPU of its own. A CPU the kernel
+    /// refuses is logged and the trial runs unpinned.
     pub cpu: Option<usize>,
 }
 
@@ -325,12 +325,16 @@ pub fn run_trial_on(
     spec: &TrialSpec,
     tap: Option<BytesHandler>,
 ) -> Result<TrialOutcome, PipelineError> {
-    // Every thread below starts pinned, if the trial is to be.
+    // Every thread below starts pinned, if the trial is to be (only the speed depends on it: a
+    // refusal is logged and the trial runs where the kernel puts it).
     let _pinned = spec
         .cpu
         .filter(|_| spec.scene.camera.latency_frames == 0)
-        .map(crate::cpu::pin)
-        .transpose()?;
+        .and_then(|cpu| {
+            crate::cpu::pin(cpu)
+                .inspect_err(|e| tracing::warn!("the trial runs unpinned: {e}"))
+                .ok()
+        });
     let (started_tx, started_rx) = mpsc::channel();
     let actor_bus = Arc::clone(&bus);
     let settings = spec.settings.clone();

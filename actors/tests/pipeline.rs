@@ -121,17 +121,25 @@ fn a_pinned_trial_runs_on_its_cpu_and_publishes_the_same() {
         before,
         "the caller gets its CPUs back"
     );
-    // With camera latency the camera needs a CPU of its own: nothing is pinned.
-    s.scene.camera.latency_frames = 1;
-    let seen = Arc::new(Mutex::new(BTreeSet::new()));
-    let tap = {
-        let seen = Arc::clone(&seen);
-        Box::new(move |_: &Arc<str>, _: &[u8]| {
-            seen.lock().unwrap().insert(actors::cpu::allowed());
-        })
+    // A CPU the kernel refuses, and camera latency (the camera needs a CPU of its own): the
+    // trial runs, unpinned.
+    let unpinned = |s: &TrialSpec| {
+        let seen = Arc::new(Mutex::new(BTreeSet::new()));
+        let tap = {
+            let seen = Arc::clone(&seen);
+            Box::new(move |_: &Arc<str>, _: &[u8]| {
+                seen.lock().unwrap().insert(actors::cpu::allowed());
+            })
+        };
+        run_trial(s, Some(tap)).unwrap();
+        let seen = seen.lock().unwrap().clone();
+        seen
     };
-    run_trial(&s, Some(tap)).unwrap();
-    assert_eq!(*seen.lock().unwrap(), BTreeSet::from([before]));
+    s.cpu = Some(usize::MAX);
+    assert_eq!(unpinned(&s), BTreeSet::from([before.clone()]));
+    s.cpu = Some(cpu);
+    s.scene.camera.latency_frames = 1;
+    assert_eq!(unpinned(&s), BTreeSet::from([before]));
 }
 
 #[test]

@@ -88,8 +88,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     spec.max_duration_s = a.max_duration;
     spec.tail_s = a.tail;
     spec.bus = a.bus;
-    // Lock-step: the trial's threads take turns, on the CPU the demo started on.
-    spec.cpu = actors::cpu::current();
+    // Lock-step: the trial's threads take turns, on the CPU the demo started on (on the
+    // in-process bus: another bus's threads would not follow).
+    spec.cpu = (spec.bus == "inproc").then(actors::cpu::current).flatten();
     eprintln!(
         "demo: scene {scene}, seed {}: every actor in this process, the simulator in lock-step",
         a.seed

@@ -30,7 +30,7 @@ pub fn bin(dx: f32, dy: f32) -> usize {
         angle = -angle;
     }
     let s = (angle + PI) / TAU * BINS as f64;
-    // The approximation is within 2e-5 rad, 3.2e-6 of a bin: further than `EDGE` from a
+    // The approximation is within 2e-5 rad, 3.2e-5 of a bin: further than `EDGE` from a
     // bin's edge, `atan2`'s angle lies in the same bin.
     const EDGE: f64 = 1e-3;
     let f = s - s.floor();
