@@ -39,16 +39,18 @@ fn set_affinity(set: &libc::cpu_set_t) -> Result<(), String> {
     }
 }
 
+/// The CPUs in `set`, in increasing order.
+fn cpus_of(set: &libc::cpu_set_t) -> Vec<usize> {
+    (0..libc::CPU_SETSIZE as usize)
+        // SAFETY: CPU_ISSET reads the set at an index below CPU_SETSIZE.
+        .filter(|&c| unsafe { libc::CPU_ISSET(c, set) })
+        .collect()
+}
+
 /// The CPUs the calling thread may run on, in increasing order (empty where the kernel does
 /// not say).
 pub fn allowed() -> Vec<usize> {
-    let Some(set) = affinity() else {
-        return Vec::new();
-    };
-    (0..libc::CPU_SETSIZE as usize)
-        // SAFETY: CPU_ISSET reads the set at an index below CPU_SETSIZE.
-        .filter(|&c| unsafe { libc::CPU_ISSET(c, &set) })
-        .collect()
+    affinity().map_or_else(Vec::new, |set| cpus_of(&set))
 }
 
 /// The CPU the calling thread is running on now (`None` where the kernel does not say).
@@ -68,9 +70,9 @@ pub struct Pinned {
 
 /// Pins the calling thread to `cpu`, which must be one of [`allowed`].
 pub fn pin(cpu: usize) -> Result<Pinned, CpuError> {
-    let allowed = allowed();
-    let previous = affinity().filter(|_| allowed.contains(&cpu));
-    let Some(previous) = previous else {
+    let previous = affinity();
+    let allowed = previous.as_ref().map_or_else(Vec::new, cpus_of);
+    let Some(previous) = previous.filter(|_| allowed.contains(&cpu)) else {
         return Err(CpuError::NotAllowed { cpu, allowed });
     };
     // SAFETY: as in `affinity`.
@@ -102,8 +104,8 @@ pub struct Claims {
 }
 
 impl Claims {
-    /// A free CPU, now held (`None`: every allowed CPU is held).
-    pub fn claim(&self) -> Option<usize> {
+    /// A free CPU, held until the claim is dropped (`None`: every allowed CPU is held).
+    pub fn claim(&self) -> Option<Claim<'_>> {
         let mut held = self.held.lock().unwrap_or_else(|p| p.into_inner());
         let allowed = allowed();
         let free = |c: &usize| allowed.contains(c) && !held.contains(c);
@@ -111,15 +113,24 @@ impl Claims {
             .filter(free)
             .or_else(|| allowed.iter().copied().find(free))?;
         held.insert(cpu);
-        Some(cpu)
+        Some(Claim { claims: self, cpu })
     }
+}
 
-    /// Frees `cpu`.
-    pub fn release(&self, cpu: usize) {
-        self.held
+/// A CPU held in [`Claims`]; dropping it frees the CPU.
+#[derive(Debug)]
+pub struct Claim<'a> {
+    claims: &'a Claims,
+    pub cpu: usize,
+}
+
+impl Drop for Claim<'_> {
+    fn drop(&mut self) {
+        self.claims
+            .held
             .lock()
             .unwrap_or_else(|p| p.into_inner())
-            .remove(&cpu);
+            .remove(&self.cpu);
     }
 }
 
@@ -154,10 +165,10 @@ mod tests {
     fn claims_never_hand_out_a_cpu_twice() {
         let claims = Claims::default();
         let n = allowed().len();
-        let got: Vec<usize> = std::iter::from_fn(|| claims.claim()).take(n + 1).collect();
+        let mut got: Vec<Claim> = std::iter::from_fn(|| claims.claim()).take(n + 1).collect();
         assert_eq!(got.len(), n, "every allowed CPU once, then none");
-        assert_eq!(got.iter().collect::<BTreeSet<_>>().len(), n);
-        claims.release(got[0]);
-        assert_eq!(claims.claim(), Some(got[0]));
+        assert_eq!(got.iter().map(|c| c.cpu).collect::<BTreeSet<_>>().len(), n);
+        let first = got.remove(0).cpu;
+        assert_eq!(claims.claim().map(|c| c.cpu), Some(first));
     }
 }

@@ -309,11 +309,9 @@ pub fn run_suite(
                     return;
                 };
                 let c = &conditions[job.condition];
-                let cpu = claims.as_ref().and_then(|cl| cl.claim());
-                let r = run_one(&job, c, &trials, cpu);
-                if let (Some(cl), Some(cpu)) = (&claims, cpu) {
-                    cl.release(cpu);
-                }
+                let claim = claims.as_ref().and_then(|cl| cl.claim());
+                let r = run_one(&job, c, &trials, claim.as_ref().map(|cl| cl.cpu));
+                drop(claim);
                 if tx.send((group, r)).is_err() {
                     return;
                 }
